@@ -1,0 +1,15 @@
+# pneuma::baker: the offline library (Eigen, GLM, tinygltf, Draco, nlohmann-json live here),
+# and the pneuma-bake tool, a thin command layer over it.
+find_package(nlohmann_json 3.11 CONFIG REQUIRED)
+find_package(Eigen3 3.4 CONFIG REQUIRED)
+find_package(glm CONFIG REQUIRED)
+
+add_library(pneuma_baker STATIC
+  io.cpp container_writer.cpp baked_writer.cpp info.cpp synthetic_asset.cpp)
+add_library(pneuma::baker ALIAS pneuma_baker)
+target_link_libraries(pneuma_baker PUBLIC pneuma::runtime PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm)
+target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
+
+add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp)
+target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
+install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

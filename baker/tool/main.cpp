@@ -1,0 +1,50 @@
+// pneuma-bake: the offline command-line tool.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+
+#include "commands.hpp"
+#include "pneuma/pneuma.h"
+
+namespace pneuma::tool {
+
+int fail(const std::string& message) {
+    std::fprintf(stderr, "pneuma-bake: %s\n", message.c_str());
+    return 1;
+}
+
+namespace {
+
+const Command kCommands[] = {
+    {"info", "print an asset's header, sections and metadata as JSON", "info FILE", &cmd_info},
+};
+
+void usage(FILE* f) {
+    std::fprintf(f, "pneuma-bake %d.%d.%d: Pneuma's offline tool\n\nusage: pneuma-bake COMMAND [ARGS...]\n\ncommands:\n",
+                 PNEUMA_VERSION_MAJOR, PNEUMA_VERSION_MINOR, PNEUMA_VERSION_PATCH);
+    for (const Command& c : kCommands) std::fprintf(f, "  %-28s %s\n", c.usage, c.summary);
+}
+
+}  // namespace
+}  // namespace pneuma::tool
+
+int main(int argc, char** argv) {
+    using namespace pneuma::tool;
+    if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
+        usage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    for (const Command& c : kCommands) {
+        if (std::strcmp(argv[1], c.name) != 0) continue;
+        try {
+            return c.run(Args(argv + 2, argv + argc));
+        } catch (const std::bad_alloc&) {
+            return fail(std::string(c.name) + ": out of memory");
+        } catch (const std::exception& e) {
+            return fail(std::string(c.name) + ": " + e.what());
+        }
+    }
+    std::fprintf(stderr, "pneuma-bake: unknown command '%s'\n\n", argv[1]);
+    usage(stderr);
+    return 2;
+}

@@ -1,0 +1,53 @@
+// Private runtime declarations shared by the runtime's .cpp files.
+#pragma once
+
+#include "pneuma/pneuma.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+namespace pneuma::detail {
+
+// Slots per evaluation tile: the kernels fill SoA tiles of this many slots on the stack
+// (3 x 64 floats = 768 bytes per character, 4 characters at once in the batch kernels).
+constexpr uint32_t kTile = 64;
+// Characters per batch group: the batch kernels convert each basis value once per group.
+constexpr uint32_t kBatchGroup = 4;
+
+// Accumulates, for slots [slot, slot + count) (count a multiple of 16, at most kTile),
+// tile[c][i] = sum over m < k of w[m] * plane(m, c)[slot + i]. Planes are indexed
+// (m * 3 + c) * padded + slot. For int16 storage `w` already includes each basis' scale.
+using AccumulateFn = void (*)(const void* planes, size_t padded, const float* w, uint32_t k, uint32_t slot,
+                              uint32_t count, float* tile /* [3][kTile] */);
+
+// As AccumulateFn for `group` (1..kBatchGroup) characters at once: w is group x k weights
+// (row stride k), tile is [group][3][kTile].
+using AccumulateBatchFn = void (*)(const void* planes, size_t padded, const float* w, uint32_t k, uint32_t group,
+                                   uint32_t slot, uint32_t count, float* tile);
+
+// out[i] = a[i] + v * b[i].
+using AxpyFn = void (*)(const float* a, const float* b, float v, float* out, size_t n);
+
+struct Kernels {
+    pn_isa isa;
+    AccumulateFn accumulate_f32;
+    AccumulateFn accumulate_i16;
+    AccumulateBatchFn batch_f32;
+    AccumulateBatchFn batch_i16;
+    AxpyFn axpy;
+};
+
+extern const Kernels kScalarKernels;
+#if defined(PNEUMA_HAVE_SSE2)
+extern const Kernels kSse2Kernels;
+#endif
+#if defined(PNEUMA_HAVE_AVX2)
+extern const Kernels kAvx2Kernels;
+#endif
+#if defined(PNEUMA_HAVE_NEON)
+extern const Kernels kNeonKernels;
+#endif
+
+const Kernels& active_kernels();
+
+}  // namespace pneuma::detail
