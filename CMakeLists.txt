@@ -25,7 +25,7 @@ if(PNEUMA_SANITIZE)
 endif()
 
 add_subdirectory(runtime)
-if(PNEUMA_BUILD_BAKER)
+if(PNEUMA_BUILD_BAKER OR PNEUMA_BUILD_TESTS)
   add_subdirectory(baker)
 endif()
 if(PNEUMA_BUILD_TESTS)

@@ -90,18 +90,14 @@ void eval_tile_group(const Kernels& kern, const pn_baked& b, const Planes& p, co
         kern.batch_f32(p.data, p.padded, eff, k, group, slot, padded_count, tile);
 }
 
-void store_sparse(const float* tile, uint32_t count, float* out, size_t stride, uint32_t slot) {
-    for (uint32_t i = 0; i < count; ++i) {
-        float* o = at(out, stride, (size_t)slot + i);
-        o[0] = tile[i];
-        o[1] = tile[kTile + i];
-        o[2] = tile[2 * kTile + i];
-    }
+void store_sparse(const Kernels& kern, const float* tile, uint32_t count, float* out, size_t stride, uint32_t slot) {
+    kern.store_tile(tile, count, nullptr, 0, at(out, stride, slot), stride);
 }
 
 // Walks the runs while tiles are stored densely: writes rest (or zero) into the gaps between
 // affected vertices and rest + delta (or delta) onto affected ones.
 struct DenseWriter {
+    const Kernels& kern;
     const pn_baked& b;
     const float* rest;
     size_t rest_stride;
@@ -135,22 +131,10 @@ struct DenseWriter {
             if (in_run == 0) fill(next_gap, r.first);
             const uint32_t n = (r.count - in_run) < (count - i) ? (r.count - in_run) : (count - i);
             const uint32_t v0 = r.first + in_run;
-            if (rest) {
-                for (uint32_t j = 0; j < n; ++j) {
-                    const float* s = at(rest, rest_stride, (size_t)v0 + j);
-                    float* o = at(out, out_stride, (size_t)v0 + j);
-                    o[0] = s[0] + tile[i + j];
-                    o[1] = s[1] + tile[kTile + i + j];
-                    o[2] = s[2] + tile[2 * kTile + i + j];
-                }
-            } else {
-                for (uint32_t j = 0; j < n; ++j) {
-                    float* o = at(out, out_stride, (size_t)v0 + j);
-                    o[0] = tile[i + j];
-                    o[1] = tile[kTile + i + j];
-                    o[2] = tile[2 * kTile + i + j];
-                }
-            }
+            // Within a run, vertices are consecutive: one strided tile store. The tile pointer is
+            // offset by i; its planes keep their kTile spacing.
+            kern.store_tile(tile + i, n, rest ? at(rest, rest_stride, v0) : nullptr, rest_stride, at(out, out_stride, v0),
+                            out_stride);
             i += n;
             in_run += n;
             if (in_run == r.count) {
@@ -199,7 +183,7 @@ pn_result pn_evaluate(const pn_eval_job* job) {
     const pn_baked& b = *job->baked;
     const Kernels& kern = active_kernels();
     const Planes p = planes_of(b, job->flags);
-    DenseWriter wr{b, job->rest, job->rest_stride, job->out, job->out_stride};
+    DenseWriter wr{kern, b, job->rest, job->rest_stride, job->out, job->out_stride};
     alignas(64) float tile[3 * kTile];
     for (uint32_t slot = 0; slot < b.info->affected_count; slot += kTile) {
         const uint32_t n = b.info->affected_count - slot < kTile ? b.info->affected_count - slot : kTile;
@@ -214,7 +198,7 @@ pn_result pn_evaluate_sparse(const pn_baked* b, const float* weights, uint32_t k
                              size_t out_stride, uint32_t out_count) {
     pn_result r = check_common(b, weights, k, flags);
     if (r != PN_OK) return r;
-    if (!out) return PN_ERROR_NULL_ARGUMENT;
+    if (!out && b->info->affected_count) return PN_ERROR_NULL_ARGUMENT;
     if (!stride_ok(out_stride)) return PN_ERROR_INVALID_ARGUMENT;
     if (out_count < b->info->affected_count) return PN_ERROR_BUFFER_TOO_SMALL;
     const Kernels& kern = active_kernels();
@@ -223,7 +207,7 @@ pn_result pn_evaluate_sparse(const pn_baked* b, const float* weights, uint32_t k
     for (uint32_t slot = 0; slot < b->info->affected_count; slot += kTile) {
         const uint32_t n = b->info->affected_count - slot < kTile ? b->info->affected_count - slot : kTile;
         eval_tile(kern, *b, p, weights, k, flags, slot, n, tile);
-        store_sparse(tile, n, out, out_stride, slot);
+        store_sparse(kern, tile, n, out, out_stride, slot);
     }
     return PN_OK;
 }
@@ -255,7 +239,7 @@ pn_result pn_evaluate_batch(const pn_baked* b, const float* weights, uint32_t we
             const uint32_t group = npc_count - g0 < kBatchGroup ? npc_count - g0 : kBatchGroup;
             eval_tile_group(kern, *b, p, weights + (size_t)g0 * weight_stride, weight_stride, k, group, slot, n, tile);
             for (uint32_t g = 0; g < group; ++g)
-                store_sparse(tile + (size_t)g * 3 * kTile, n, (float*)((char*)out + npc_stride * (g0 + g)), out_stride,
+                store_sparse(kern, tile + (size_t)g * 3 * kTile, n, (float*)((char*)out + npc_stride * (g0 + g)), out_stride,
                              slot);
         }
     }
@@ -275,10 +259,10 @@ pn_result pn_evaluate_batch_dense(const pn_baked* b, const float* weights, uint3
     for (uint32_t g0 = 0; g0 < npc_count; g0 += kBatchGroup) {
         const uint32_t group = npc_count - g0 < kBatchGroup ? npc_count - g0 : kBatchGroup;
         DenseWriter wr[kBatchGroup] = {
-            {*b, rest, rest_stride, (float*)((char*)out + npc_stride * g0), out_stride},
-            {*b, rest, rest_stride, (float*)((char*)out + npc_stride * (g0 + 1)), out_stride},
-            {*b, rest, rest_stride, (float*)((char*)out + npc_stride * (g0 + 2)), out_stride},
-            {*b, rest, rest_stride, (float*)((char*)out + npc_stride * (g0 + 3)), out_stride}};
+            {kern, *b, rest, rest_stride, (float*)((char*)out + npc_stride * g0), out_stride},
+            {kern, *b, rest, rest_stride, (float*)((char*)out + npc_stride * (g0 + 1)), out_stride},
+            {kern, *b, rest, rest_stride, (float*)((char*)out + npc_stride * (g0 + 2)), out_stride},
+            {kern, *b, rest, rest_stride, (float*)((char*)out + npc_stride * (g0 + 3)), out_stride}};
         for (uint32_t slot = 0; slot < b->info->affected_count; slot += kTile) {
             const uint32_t n = b->info->affected_count - slot < kTile ? b->info->affected_count - slot : kTile;
             eval_tile_group(kern, *b, p, weights + (size_t)g0 * weight_stride, weight_stride, k, group, slot, n, tile);

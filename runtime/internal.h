@@ -28,6 +28,12 @@ using AccumulateBatchFn = void (*)(const void* planes, size_t padded, const floa
 // out[i] = a[i] + v * b[i].
 using AxpyFn = void (*)(const float* a, const float* b, float v, float* out, size_t n);
 
+// Writes n slots of a SoA tile (x at tile[i], y at tile[kTile + i], z at tile[2 kTile + i]) as
+// float3 at out + i * out_stride bytes; with rest, adds rest + i * rest_stride. Packed strides
+// (12 bytes) take the interleaving fast path.
+using StoreTileFn = void (*)(const float* tile, uint32_t n, const float* rest, size_t rest_stride, float* out,
+                             size_t out_stride);
+
 struct Kernels {
     pn_isa isa;
     AccumulateFn accumulate_f32;
@@ -35,6 +41,7 @@ struct Kernels {
     AccumulateBatchFn batch_f32;
     AccumulateBatchFn batch_i16;
     AxpyFn axpy;
+    StoreTileFn store_tile;
 };
 
 extern const Kernels kScalarKernels;

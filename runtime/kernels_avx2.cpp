@@ -1,5 +1,6 @@
 // AVX2 + FMA kernels: 8 lanes, fused multiply-add. This file alone is built with -mavx2 -mfma;
 // it runs only after run-time detection (cpu.cpp) found both.
+#include "interleave_sse.h"
 #include "kernels_impl.h"
 
 #include <immintrin.h>
@@ -17,6 +18,9 @@ struct Avx2Ops {
     }
     static V madd(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
     static void store(float* p, V v) { _mm256_storeu_ps(p, v); }
+    static void store3(float* o, const float* x, const float* y, const float* z, const float* r) {
+        store3_sse(o, x, y, z, r);
+    }
 };
 }  // namespace
 const Kernels kAvx2Kernels = KernelSet<Avx2Ops>::make(PN_ISA_AVX2);

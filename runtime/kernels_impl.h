@@ -2,7 +2,9 @@
 // instantiated in kernels_scalar.cpp, kernels_sse2.cpp, kernels_avx2.cpp and kernels_neon.cpp,
 // each compiled with its own target flags. Ops provides: V (vector type), W (lanes),
 // zero(), set1(float), load_f32(const float*), load_i16(const int16_t*) (converted to float),
-// madd(a, b, c) = a * b + c, store(float*, V). Loads and stores need no alignment.
+// madd(a, b, c) = a * b + c, store(float*, V), and store3(out, x, y, z, rest): 4 slots of
+// SoA x/y/z interleaved into 12 packed floats at out (plus 12 packed rest floats when rest
+// is not null); W = 1 sets use a one-slot store3. Loads and stores need no alignment.
 #pragma once
 
 #include "internal.h"
@@ -23,30 +25,30 @@ struct KernelSet {
             return Ops::load_f32((const float*)planes + index);
     }
 
-    // Two vectors per component per step: six independent accumulators hide the FMA latency.
+    // U vectors per component per step: 3U independent accumulators hide the FMA latency
+    // (four vectors = 12 accumulators, enough for two FMA pipes of latency 4), and each plane
+    // is read U vectors at a time, which keeps the prefetchers on its stream.
+    template <bool I16, uint32_t U>
+    static void block(const void* planes, size_t padded, const float* w, uint32_t k, size_t slot, float* tile) {
+        V acc[3][U];
+        for (uint32_t c = 0; c < 3; ++c)
+            for (uint32_t u = 0; u < U; ++u) acc[c][u] = Ops::zero();
+        size_t base = slot;
+        for (uint32_t m = 0; m < k; ++m, base += 3 * padded) {
+            const V wm = Ops::set1(w[m]);
+            for (uint32_t c = 0; c < 3; ++c)
+                for (uint32_t u = 0; u < U; ++u) acc[c][u] = Ops::madd(wm, load<I16>(planes, base + c * padded + u * W), acc[c][u]);
+        }
+        for (uint32_t c = 0; c < 3; ++c)
+            for (uint32_t u = 0; u < U; ++u) Ops::store(tile + c * kTile + u * W, acc[c][u]);
+    }
+
     template <bool I16>
     static void accumulate(const void* planes, size_t padded, const float* w, uint32_t k, uint32_t slot, uint32_t count,
                            float* tile) {
-        for (uint32_t i = 0; i < count; i += 2 * W) {
-            V x0 = Ops::zero(), x1 = Ops::zero(), y0 = Ops::zero(), y1 = Ops::zero(), z0 = Ops::zero(),
-              z1 = Ops::zero();
-            size_t base = slot + i;
-            for (uint32_t m = 0; m < k; ++m, base += 3 * padded) {
-                const V wm = Ops::set1(w[m]);
-                x0 = Ops::madd(wm, load<I16>(planes, base), x0);
-                x1 = Ops::madd(wm, load<I16>(planes, base + W), x1);
-                y0 = Ops::madd(wm, load<I16>(planes, base + padded), y0);
-                y1 = Ops::madd(wm, load<I16>(planes, base + padded + W), y1);
-                z0 = Ops::madd(wm, load<I16>(planes, base + 2 * padded), z0);
-                z1 = Ops::madd(wm, load<I16>(planes, base + 2 * padded + W), z1);
-            }
-            Ops::store(tile + i, x0);
-            Ops::store(tile + i + W, x1);
-            Ops::store(tile + kTile + i, y0);
-            Ops::store(tile + kTile + i + W, y1);
-            Ops::store(tile + 2 * kTile + i, z0);
-            Ops::store(tile + 2 * kTile + i + W, z1);
-        }
+        uint32_t i = 0;
+        for (; i + 4 * W <= count; i += 4 * W) block<I16, 4>(planes, padded, w, k, slot + i, tile + i);
+        for (; i < count; i += 2 * W) block<I16, 2>(planes, padded, w, k, slot + i, tile + i);
     }
 
     // G characters at once: each basis value is loaded (and, for int16, converted) once per
@@ -88,15 +90,45 @@ struct KernelSet {
     static void axpy(const float* a, const float* b, float v, float* out, size_t n) {
         const V vv = Ops::set1(v);
         size_t i = 0;
-        for (; i + 2 * W <= n; i += 2 * W) {
-            Ops::store(out + i, Ops::madd(vv, Ops::load_f32(b + i), Ops::load_f32(a + i)));
-            Ops::store(out + i + W, Ops::madd(vv, Ops::load_f32(b + i + W), Ops::load_f32(a + i + W)));
+        for (; i + 4 * W <= n; i += 4 * W) {
+            const V r0 = Ops::madd(vv, Ops::load_f32(b + i), Ops::load_f32(a + i));
+            const V r1 = Ops::madd(vv, Ops::load_f32(b + i + W), Ops::load_f32(a + i + W));
+            const V r2 = Ops::madd(vv, Ops::load_f32(b + i + 2 * W), Ops::load_f32(a + i + 2 * W));
+            const V r3 = Ops::madd(vv, Ops::load_f32(b + i + 3 * W), Ops::load_f32(a + i + 3 * W));
+            Ops::store(out + i, r0);
+            Ops::store(out + i + W, r1);
+            Ops::store(out + i + 2 * W, r2);
+            Ops::store(out + i + 3 * W, r3);
         }
+        for (; i + W <= n; i += W) Ops::store(out + i, Ops::madd(vv, Ops::load_f32(b + i), Ops::load_f32(a + i)));
         for (; i < n; ++i) out[i] = a[i] + v * b[i];
     }
 
+    static void store_tile(const float* tile, uint32_t n, const float* rest, size_t rest_stride, float* out,
+                           size_t out_stride) {
+        constexpr uint32_t S = W == 1 ? 1 : 4;  // slots per store3
+        uint32_t i = 0;
+        if (out_stride == 12 && (!rest || rest_stride == 12))
+            for (; i + S <= n; i += S)
+                Ops::store3(out + size_t(i) * 3, tile + i, tile + kTile + i, tile + 2 * kTile + i,
+                            rest ? rest + size_t(i) * 3 : nullptr);
+        for (; i < n; ++i) {
+            float* o = (float*)((char*)out + out_stride * i);
+            float x = tile[i], y = tile[kTile + i], z = tile[2 * kTile + i];
+            if (rest) {
+                const float* r = (const float*)((const char*)rest + rest_stride * i);
+                x += r[0];
+                y += r[1];
+                z += r[2];
+            }
+            o[0] = x;
+            o[1] = y;
+            o[2] = z;
+        }
+    }
+
     static constexpr Kernels make(pn_isa isa) {
-        return Kernels{isa, &accumulate<false>, &accumulate<true>, &batch<false>, &batch<true>, &axpy};
+        return Kernels{isa, &accumulate<false>, &accumulate<true>, &batch<false>, &batch<true>, &axpy, &store_tile};
     }
 };
 

@@ -13,6 +13,11 @@ struct ScalarOps {
     static V load_i16(const int16_t* p) { return (float)*p; }
     static V madd(V a, V b, V c) { return a * b + c; }
     static void store(float* p, V v) { *p = v; }
+    static void store3(float* o, const float* x, const float* y, const float* z, const float* r) {
+        o[0] = *x + (r ? r[0] : 0.f);
+        o[1] = *y + (r ? r[1] : 0.f);
+        o[2] = *z + (r ? r[2] : 0.f);
+    }
 };
 }  // namespace
 const Kernels kScalarKernels = KernelSet<ScalarOps>::make(PN_ISA_SCALAR);

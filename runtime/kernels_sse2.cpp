@@ -1,4 +1,5 @@
 // SSE2 kernels (the x86-64 baseline): 4 lanes, multiply then add (no FMA in SSE2).
+#include "interleave_sse.h"
 #include "kernels_impl.h"
 
 #include <emmintrin.h>
@@ -18,6 +19,9 @@ struct Sse2Ops {
     }
     static V madd(V a, V b, V c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
     static void store(float* p, V v) { _mm_storeu_ps(p, v); }
+    static void store3(float* o, const float* x, const float* y, const float* z, const float* r) {
+        store3_sse(o, x, y, z, r);
+    }
 };
 }  // namespace
 const Kernels kSse2Kernels = KernelSet<Sse2Ops>::make(PN_ISA_SSE2);

@@ -1,1 +1,16 @@
+# Samples: one folder each, written for a game programmer to copy from. Built in CI and run as tests.
+if(PNEUMA_BUILD_BAKER)
+  add_executable(pneuma_quickstart quickstart/main.cpp)
+  target_link_libraries(pneuma_quickstart PRIVATE pneuma::runtime pneuma::baker_core)
+endif()
 
+add_executable(pneuma_sample_c_api c_api/main.c)
+target_link_libraries(pneuma_sample_c_api PRIVATE pneuma::runtime)
+set_target_properties(pneuma_sample_c_api PROPERTIES C_STANDARD 11 LINKER_LANGUAGE CXX)
+
+if(PNEUMA_BUILD_TESTS)
+  if(PNEUMA_BUILD_BAKER)
+    add_test(NAME "sample: quickstart" COMMAND pneuma_quickstart ${CMAKE_CURRENT_BINARY_DIR}/quickstart_out)
+  endif()
+  add_test(NAME "sample: c_api" COMMAND pneuma_sample_c_api ${PROJECT_SOURCE_DIR}/tests/data/golden_v1.pnb)
+endif()

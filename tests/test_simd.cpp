@@ -133,7 +133,7 @@ TEST_CASE("SIMD equals scalar: edge counts, unaligned buffers, batch, LOD, norma
                 REQUIRE(pn_set_isa(PN_ISA_SCALAR) == PN_OK);
                 std::vector<float> ref(size_t(npc) * A * 3);
                 for (uint32_t n = 0; n < npc; ++n)
-                    pn_evaluate_sparse(&a.baked, &ws[n * M], M, 0, &ref[size_t(n) * A * 3], 12, A);
+                    pn_evaluate_sparse(&a.baked, &ws[n * M], M, 0, ref.data() + size_t(n) * A * 3, 12, A);
                 for (pn_isa isa : isas) {
                     REQUIRE(pn_set_isa(isa) == PN_OK);
                     std::vector<float> out(size_t(npc) * A * 3 + 1);

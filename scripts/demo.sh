@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds, and runs the main job (for now the quick-start sample:
+# bake a small asset, load it in place, breathe it, print what it did).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j"${JOBS:-2}" --target pneuma_quickstart pneuma-bake
+mkdir -p out
+build/samples/pneuma_quickstart out
+build/baker/pneuma-bake info out/quickstart.pnb | head -n 40

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds, and runs every test: the PNEUMA_NO_SIMD build, the
+# ASan + UBSan build, the AArch64 NEON build under qemu, the installed-package consumer,
+# the benchmark binary's smoke run, and last the full suite (its CTest summary closes the log).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+JOBS=${JOBS:-2}
+bash scripts/install-deps.sh --cross
+
+step() { printf '\n==== %s ====\n' "$*"; }
+
+step "build (Release)"
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j"$JOBS"
+
+step "install + out-of-tree consumer (find_package(pneuma CONFIG))"
+rm -rf build/install build/consumer
+cmake --install build --prefix build/install >/dev/null
+cmake -S tests/consumer -B build/consumer -G Ninja -DCMAKE_PREFIX_PATH="$PWD/build/install" >/dev/null
+cmake --build build/consumer
+build/consumer/consumer tests/data/golden_v1.pnb
+
+step "PNEUMA_NO_SIMD: scalar kernels only"
+cmake -S . -B build-nosimd -G Ninja -DCMAKE_BUILD_TYPE=Release -DPNEUMA_NO_SIMD=ON \
+  -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
+cmake --build build-nosimd -j"$JOBS"
+(cd build-nosimd && ctest -j"$JOBS" --output-on-failure)
+
+step "ASan + UBSan"
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=ON \
+  -DPNEUMA_BUILD_BENCH=OFF >/dev/null
+cmake --build build-asan -j"$JOBS"
+(cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure)
+
+step "AArch64 NEON under qemu"
+bash scripts/test-neon.sh
+
+step "benchmark smoke run (numbers: scripts/bench.sh)"
+build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8' >/dev/null
+
+step "full suite (Release)"
+(cd build && ctest -j"$JOBS" --output-on-failure)
