@@ -108,6 +108,15 @@ struct DenseWriter {
     uint32_t next_gap = 0;  // first vertex not yet written
 
     void fill(uint32_t from, uint32_t to) {
+        if (from >= to) return;
+        // Packed buffers: one block copy (or clear) for the whole gap.
+        if (out_stride == 12 && (!rest || rest_stride == 12)) {
+            if (rest)
+                memcpy(at(out, 12, from), at(rest, 12, from), size_t(to - from) * 12);
+            else
+                memset(at(out, 12, from), 0, size_t(to - from) * 12);
+            return;
+        }
         if (rest) {
             for (uint32_t v = from; v < to; ++v) {
                 const float* r = at(rest, rest_stride, v);
