@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs every test: the PNEUMA_NO_SIMD build, the
-# ASan + UBSan build, the AArch64 NEON build under qemu, the installed-package consumer,
-# the benchmark binary's smoke run, and last the full suite (its CTest summary closes the log).
+# Installs what is missing, builds, and runs every test: the installed-package consumer, the
+# PNEUMA_NO_SIMD build, ASan + UBSan, TSan on the threaded tests, a clang build, the AArch64
+# NEON build under qemu, the benchmark's smoke run, and last the full suite (its CTest
+# summary closes the log).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-2}
@@ -27,10 +28,22 @@ cmake --build build-nosimd -j"$JOBS"
 (cd build-nosimd && ctest -j"$JOBS" --output-on-failure)
 
 step "ASan + UBSan"
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=ON \
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=address,undefined \
   -DPNEUMA_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan -j"$JOBS"
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure)
+
+step "TSan: the threaded runtime tests"
+cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=thread \
+  -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
+cmake --build build-tsan -j"$JOBS" --target pneuma_tests
+TSAN_OPTIONS=halt_on_error=1 build-tsan/tests/pneuma_tests -tc="*threads*"
+
+step "clang build"
+cmake -S . -B build-clang -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+  -DPNEUMA_BUILD_BENCH=OFF >/dev/null
+cmake --build build-clang -j"$JOBS"
+(cd build-clang && ctest -j"$JOBS" --output-on-failure)
 
 step "AArch64 NEON under qemu"
 bash scripts/test-neon.sh

@@ -44,8 +44,9 @@ TEST_CASE("per-frame calls allocate nothing") {
     pn_set_isa(PN_ISA_AUTO);
     // the hook itself works (guards against a silently dead counter)
     AllocationScope probe;
-    std::vector<int>* v = new std::vector<int>(10);
-    delete v;
+    // Direct calls: a new-expression may be elided by the optimizer (clang does), these may not.
+    void* p = ::operator new(64);
+    ::operator delete(p);
     CHECK(probe.stop() >= 2);
     MESSAGE("malloc-family hooks active: " << std::string(malloc_hooks_active() ? "yes" : "no (sanitizer build: operator new only)"));
 }

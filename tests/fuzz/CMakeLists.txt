@@ -1,0 +1,11 @@
+# libFuzzer harnesses, one per loader. Build with clang (scripts/fuzz.sh does).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "PNEUMA_BUILD_FUZZ needs clang (libFuzzer)")
+endif()
+function(pneuma_fuzzer name)
+  add_executable(${name} ${name}.cpp)
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${name} PRIVATE ${ARGN})
+endfunction()
+pneuma_fuzzer(fuzz_pnb pneuma::runtime)
