@@ -195,18 +195,18 @@ Status write_baked(const RawBaked& raw, const BakeWriteOptions& opt, std::vector
                 binfo[i].max_abs_m = amax;
                 if (opt.storage == PN_STORAGE_INT16) max_err = std::max(max_err, scale * 0.5f);
             }
-            for (int c = 0; c < 3; ++c) {
-                const size_t plane = (size_t(i) * 3 + c) * P;
+            for (int c = 0; c < 3; ++c)
                 for (uint32_t a = 0; a < A; ++a) {
+                    // blocked layout (format.h): ((slot / 32) * M * 3 + m * 3 + c) * 32 + slot % 32
+                    const size_t at = ((size_t(a) / PN_BLOCK_SLOTS * M + i) * 3 + c) * PN_BLOCK_SLOTS + a % PN_BLOCK_SLOTS;
                     const float x = basis[size_t(kept[a]) * 3 + c];
                     if (elem == 2) {
                         const int16_t q = (int16_t)std::clamp(std::lround(x / scale), -32767l, 32767l);
-                        std::memcpy(&bytes[(plane + a) * 2], &q, 2);
+                        std::memcpy(&bytes[at * 2], &q, 2);
                     } else {
-                        std::memcpy(&bytes[(plane + a) * 4], &x, 4);
+                        std::memcpy(&bytes[at * 4], &x, 4);
                     }
                 }
-            }
         }
     };
     std::vector<uint8_t> bases, normals;

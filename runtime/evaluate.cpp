@@ -27,27 +27,27 @@ constexpr uint32_t kWeightChunk = 64;
 
 struct Planes {
     const void* data;
-    size_t padded;
+    size_t block_stride;  // values between consecutive 32-slot blocks: basis_count * 96
     bool i16;
 };
 
 Planes planes_of(const pn_baked& b, uint32_t flags) {
     Planes p;
     p.data = (flags & PN_EVAL_NORMALS) ? b.normals : b.bases;
-    p.padded = b.info->padded_count;
+    p.block_stride = (size_t)b.info->basis_count * 3 * PN_BLOCK_SLOTS;
     p.i16 = b.info->storage == PN_STORAGE_INT16;
     return p;
 }
 
 const void* plane_offset(const Planes& p, uint32_t m0) {
     const size_t elem = p.i16 ? 2 : 4;
-    return (const char*)p.data + (size_t)m0 * 3 * p.padded * elem;
+    return (const char*)p.data + (size_t)m0 * 3 * PN_BLOCK_SLOTS * elem;
 }
 
 // Fills tile[3][kTile] with the deltas of slots [slot, slot + count) for one character.
 void eval_tile(const Kernels& kern, const pn_baked& b, const Planes& p, const float* w, uint32_t k, uint32_t flags,
                uint32_t slot, uint32_t count, float* tile) {
-    const uint32_t padded_count = (count + 15) & ~15u;
+    const uint32_t padded_count = (count + PN_BLOCK_SLOTS - 1) & ~(PN_BLOCK_SLOTS - 1);
     float eff[kWeightChunk];
     bool first = true;
     float partial[3 * kTile];
@@ -61,9 +61,9 @@ void eval_tile(const Kernels& kern, const pn_baked& b, const Planes& p, const fl
         }
         float* dst = first ? tile : partial;
         if (p.i16)
-            kern.accumulate_i16(plane_offset(p, m0), p.padded, eff, n, slot, padded_count, dst);
+            kern.accumulate_i16(plane_offset(p, m0), p.block_stride, eff, n, slot, padded_count, dst);
         else
-            kern.accumulate_f32(plane_offset(p, m0), p.padded, eff, n, slot, padded_count, dst);
+            kern.accumulate_f32(plane_offset(p, m0), p.block_stride, eff, n, slot, padded_count, dst);
         if (!first)
             for (uint32_t i = 0; i < 3 * kTile; ++i) tile[i] += partial[i];
         first = false;
@@ -74,7 +74,7 @@ void eval_tile(const Kernels& kern, const pn_baked& b, const Planes& p, const fl
 // Batch variant: tile is [group][3][kTile]; w rows have stride wstride.
 void eval_tile_group(const Kernels& kern, const pn_baked& b, const Planes& p, const float* w, uint32_t wstride,
                      uint32_t k, uint32_t group, uint32_t slot, uint32_t count, float* tile) {
-    const uint32_t padded_count = (count + 15) & ~15u;
+    const uint32_t padded_count = (count + PN_BLOCK_SLOTS - 1) & ~(PN_BLOCK_SLOTS - 1);
     if (k > kWeightChunk) {  // rare: fall back to one character at a time
         for (uint32_t g = 0; g < group; ++g)
             eval_tile(kern, b, p, w + (size_t)g * wstride, k, 0, slot, count, tile + (size_t)g * 3 * kTile);
@@ -85,9 +85,9 @@ void eval_tile_group(const Kernels& kern, const pn_baked& b, const Planes& p, co
         for (uint32_t m = 0; m < k; ++m)
             eff[g * k + m] = w[(size_t)g * wstride + m] * (p.i16 ? b.basis_info[m].scale : 1.f);
     if (p.i16)
-        kern.batch_i16(p.data, p.padded, eff, k, group, slot, padded_count, tile);
+        kern.batch_i16(p.data, p.block_stride, eff, k, group, slot, padded_count, tile);
     else
-        kern.batch_f32(p.data, p.padded, eff, k, group, slot, padded_count, tile);
+        kern.batch_f32(p.data, p.block_stride, eff, k, group, slot, padded_count, tile);
 }
 
 void store_sparse(const Kernels& kern, const float* tile, uint32_t count, float* out, size_t stride, uint32_t slot) {

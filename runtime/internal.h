@@ -11,18 +11,21 @@ namespace pneuma::detail {
 // Slots per evaluation tile: the kernels fill SoA tiles of this many slots on the stack
 // (3 x 64 floats = 768 bytes per character, 4 characters at once in the batch kernels).
 constexpr uint32_t kTile = 64;
+static_assert(kTile % PN_BLOCK_SLOTS == 0, "tiles hold whole blocks");
 // Characters per batch group: the batch kernels convert each basis value once per group.
 constexpr uint32_t kBatchGroup = 4;
 
-// Accumulates, for slots [slot, slot + count) (count a multiple of 16, at most kTile),
-// tile[c][i] = sum over m < k of w[m] * plane(m, c)[slot + i]. Planes are indexed
-// (m * 3 + c) * padded + slot. For int16 storage `w` already includes each basis' scale.
-using AccumulateFn = void (*)(const void* planes, size_t padded, const float* w, uint32_t k, uint32_t slot,
+// Accumulates, for slots [slot, slot + count) (slot and count multiples of PN_BLOCK_SLOTS,
+// count at most kTile), tile[c][i] = sum over m < k of w[m] * value(slot + i, m, c), where
+// value(s, m, c) = bases[(s / 32) * block_stride + (m * 3 + c) * 32 + s % 32] (the blocked
+// layout of format.h; `bases` may start at a later basis and block_stride = basis_count * 96).
+// For int16 storage `w` already includes each basis' scale.
+using AccumulateFn = void (*)(const void* bases, size_t block_stride, const float* w, uint32_t k, uint32_t slot,
                               uint32_t count, float* tile /* [3][kTile] */);
 
 // As AccumulateFn for `group` (1..kBatchGroup) characters at once: w is group x k weights
 // (row stride k), tile is [group][3][kTile].
-using AccumulateBatchFn = void (*)(const void* planes, size_t padded, const float* w, uint32_t k, uint32_t group,
+using AccumulateBatchFn = void (*)(const void* bases, size_t block_stride, const float* w, uint32_t k, uint32_t group,
                                    uint32_t slot, uint32_t count, float* tile);
 
 // out[i] = a[i] + v * b[i].

@@ -15,54 +15,58 @@ template <class Ops>
 struct KernelSet {
     using V = typename Ops::V;
     static constexpr uint32_t W = Ops::W;
-    static_assert(16 % (2 * W) == 0 || W == 1, "two vectors must divide the 16-slot padding");
+
+    static constexpr uint32_t B = PN_BLOCK_SLOTS;
+    static constexpr uint32_t S = 4 * W < B ? 4 * W : B;  // slots per step
+    static_assert(B % S == 0 && S % W == 0, "steps tile a block");
 
     template <bool I16>
-    static V load(const void* planes, size_t index) {
+    static V load(const void* bases, size_t index) {
         if constexpr (I16)
-            return Ops::load_i16((const int16_t*)planes + index);
+            return Ops::load_i16((const int16_t*)bases + index);
         else
-            return Ops::load_f32((const float*)planes + index);
+            return Ops::load_f32((const float*)bases + index);
     }
 
-    // U vectors per component per step: 3U independent accumulators hide the FMA latency
-    // (four vectors = 12 accumulators, enough for two FMA pipes of latency 4), and each plane
-    // is read U vectors at a time, which keeps the prefetchers on its stream.
-    template <bool I16, uint32_t U>
-    static void block(const void* planes, size_t padded, const float* w, uint32_t k, size_t slot, float* tile) {
+    // Index of (slot, m = 0, c = 0) in the blocked layout.
+    static size_t origin(size_t block_stride, size_t slot) { return (slot / B) * block_stride + slot % B; }
+
+    // S slots per step, U = S / W vectors per component: 3U independent accumulators hide the
+    // FMA latency (12 for AVX2: enough for two FMA pipes of latency 4); one basis of one step
+    // is 3 runs of U contiguous vectors, and consecutive bases follow each other in memory.
+    template <bool I16>
+    static void step(const void* bases, size_t block_stride, const float* w, uint32_t k, size_t slot, float* tile) {
+        constexpr uint32_t U = S / W;
         V acc[3][U];
         for (uint32_t c = 0; c < 3; ++c)
             for (uint32_t u = 0; u < U; ++u) acc[c][u] = Ops::zero();
-        size_t base = slot;
-        for (uint32_t m = 0; m < k; ++m, base += 3 * padded) {
+        size_t base = origin(block_stride, slot);
+        for (uint32_t m = 0; m < k; ++m, base += 3 * B) {
             const V wm = Ops::set1(w[m]);
             for (uint32_t c = 0; c < 3; ++c)
-                for (uint32_t u = 0; u < U; ++u) acc[c][u] = Ops::madd(wm, load<I16>(planes, base + c * padded + u * W), acc[c][u]);
+                for (uint32_t u = 0; u < U; ++u) acc[c][u] = Ops::madd(wm, load<I16>(bases, base + c * B + u * W), acc[c][u]);
         }
         for (uint32_t c = 0; c < 3; ++c)
             for (uint32_t u = 0; u < U; ++u) Ops::store(tile + c * kTile + u * W, acc[c][u]);
     }
 
     template <bool I16>
-    static void accumulate(const void* planes, size_t padded, const float* w, uint32_t k, uint32_t slot, uint32_t count,
-                           float* tile) {
-        uint32_t i = 0;
-        for (; i + 4 * W <= count; i += 4 * W) block<I16, 4>(planes, padded, w, k, slot + i, tile + i);
-        for (; i < count; i += 2 * W) block<I16, 2>(planes, padded, w, k, slot + i, tile + i);
+    static void accumulate(const void* bases, size_t block_stride, const float* w, uint32_t k, uint32_t slot,
+                           uint32_t count, float* tile) {
+        for (uint32_t i = 0; i < count; i += S) step<I16>(bases, block_stride, w, k, slot + i, tile + i);
     }
 
     // G characters at once: each basis value is loaded (and, for int16, converted) once per
     // group instead of once per character.
     template <bool I16, uint32_t G>
-    static void batch_g(const void* planes, size_t padded, const float* w, uint32_t k, uint32_t slot, uint32_t count,
+    static void batch_g(const void* bases, size_t block_stride, const float* w, uint32_t k, uint32_t slot, uint32_t count,
                         float* tile) {
         for (uint32_t i = 0; i < count; i += W) {
             V acc[G][3];
             for (uint32_t g = 0; g < G; ++g) acc[g][0] = acc[g][1] = acc[g][2] = Ops::zero();
-            size_t base = slot + i;
-            for (uint32_t m = 0; m < k; ++m, base += 3 * padded) {
-                const V bx = load<I16>(planes, base), by = load<I16>(planes, base + padded),
-                        bz = load<I16>(planes, base + 2 * padded);
+            size_t base = origin(block_stride, slot + i);
+            for (uint32_t m = 0; m < k; ++m, base += 3 * B) {
+                const V bx = load<I16>(bases, base), by = load<I16>(bases, base + B), bz = load<I16>(bases, base + 2 * B);
                 for (uint32_t g = 0; g < G; ++g) {
                     const V wm = Ops::set1(w[g * k + m]);
                     acc[g][0] = Ops::madd(wm, bx, acc[g][0]);
@@ -76,14 +80,14 @@ struct KernelSet {
     }
 
     template <bool I16>
-    static void batch(const void* planes, size_t padded, const float* w, uint32_t k, uint32_t group, uint32_t slot,
+    static void batch(const void* bases, size_t block_stride, const float* w, uint32_t k, uint32_t group, uint32_t slot,
                       uint32_t count, float* tile) {
         static_assert(kBatchGroup == 4, "update the dispatch below");
         switch (group) {
-            case 1: batch_g<I16, 1>(planes, padded, w, k, slot, count, tile); break;
-            case 2: batch_g<I16, 2>(planes, padded, w, k, slot, count, tile); break;
-            case 3: batch_g<I16, 3>(planes, padded, w, k, slot, count, tile); break;
-            default: batch_g<I16, 4>(planes, padded, w, k, slot, count, tile); break;
+            case 1: batch_g<I16, 1>(bases, block_stride, w, k, slot, count, tile); break;
+            case 2: batch_g<I16, 2>(bases, block_stride, w, k, slot, count, tile); break;
+            case 3: batch_g<I16, 3>(bases, block_stride, w, k, slot, count, tile); break;
+            default: batch_g<I16, 4>(bases, block_stride, w, k, slot, count, tile); break;
         }
     }
 

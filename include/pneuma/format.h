@@ -63,13 +63,17 @@ typedef struct pn_section_entry {
 #define PN_STORAGE_FLOAT32 0u
 #define PN_STORAGE_INT16 1u
 
-/* Planes are padded to a multiple of this many slots (the widest SIMD lane count, with room). */
-#define PN_LANE_PADDING 16u
+/* Basis values are stored in blocks of this many slots (AoSoA): element (slot, m, c) is at
+   ((slot / 32) * basis_count * 3 + m * 3 + c) * 32 + slot % 32. One block of one basis is
+   96 contiguous values, a whole block of all bases one contiguous stream, and 32 consecutive
+   slots of one component are contiguous (a GPU warp reads 128 bytes at once). */
+#define PN_BLOCK_SLOTS 32u
+#define PN_LANE_PADDING PN_BLOCK_SLOTS
 
 typedef struct pn_baked_info {
     uint32_t vertex_count;   /* vertices of the character mesh */
     uint32_t affected_count; /* vertices that move (slots) */
-    uint32_t padded_count;   /* affected_count rounded up to PN_LANE_PADDING: plane length */
+    uint32_t padded_count;   /* affected_count rounded up to PN_BLOCK_SLOTS */
     uint32_t run_count;      /* runs of consecutive affected vertex indices */
     uint32_t basis_count;    /* M */
     uint32_t storage;        /* PN_STORAGE_* for positions and normals */

@@ -84,7 +84,7 @@ typedef struct pn_baked {
     const pn_baked_info* info;
     const pn_vertex_run* runs;
     const pn_basis_info* basis_info;
-    const void* bases;   /* basis_count x 3 planes x padded_count, int16 or float */
+    const void* bases;   /* padded_count / 32 blocks x basis_count x 3 x 32 values, int16 or float */
     const void* normals; /* same, or null */
     const pn_weight_table_header* table;
     const float* table_data;
