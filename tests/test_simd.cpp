@@ -81,7 +81,7 @@ TEST_CASE("SIMD equals scalar: edge counts, unaligned buffers, batch, LOD, norma
     const auto isas = simd_isas();
     if (isas.empty()) MESSAGE("no SIMD kernel set in this build (PNEUMA_NO_SIMD): scalar only");
     for (uint32_t storage : {PN_STORAGE_INT16, PN_STORAGE_FLOAT32})
-        for (uint32_t affected : {0u, 1u, 3u, 15u, 16u, 17u, 63u, 64u, 65u, 129u, 1000u}) {
+        for (uint32_t affected : {0u, 1u, 3u, 15u, 16u, 17u, 31u, 32u, 33u, 63u, 64u, 65u, 129u, 1000u}) {
             Asset a;
             REQUIRE(random_asset(a, 1200, affected, 7, storage, affected * 31 + storage));
             const uint32_t M = 7, N = 1200, A = affected;
