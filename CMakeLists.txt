@@ -19,6 +19,7 @@ option(PNEUMA_BUILD_FUZZ "Build the libFuzzer harnesses (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
+include(PneumaVulkan)  # option PNEUMA_BUILD_VULKAN (default ON when Vulkan headers, glslc and volk are found)
 
 if(PNEUMA_SANITIZE)
   add_compile_options(-fsanitize=${PNEUMA_SANITIZE} -fno-omit-frame-pointer)
@@ -29,6 +30,9 @@ if(PNEUMA_SANITIZE)
 endif()
 
 add_subdirectory(runtime)
+if(PNEUMA_BUILD_VULKAN)
+  add_subdirectory(runtime/vulkan)
+endif()
 if(PNEUMA_BUILD_BAKER OR PNEUMA_BUILD_TESTS)
   add_subdirectory(baker)
 endif()
