@@ -45,3 +45,8 @@ if(PNEUMA_BUILD_BAKER)
 endif()
 set_target_properties(pneuma_header_check PROPERTIES C_STANDARD 99)
 target_compile_options(pneuma_header_check PRIVATE -Wall -Wextra -Werror)
+
+# The Vulkan evaluator's tests: their own executable (links pneuma::vulkan).
+if(PNEUMA_BUILD_VULKAN)
+  add_subdirectory(vulkan)
+endif()

@@ -1,7 +1,7 @@
 // Private declarations of pneuma::vulkan, shared by its .cpp files.
 #pragma once
 
-#include <volk.h>
+#include "pn_volk.h"
 
 #include <stddef.h>
 #include <stdint.h>
