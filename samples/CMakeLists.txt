@@ -14,3 +14,7 @@ if(PNEUMA_BUILD_TESTS)
   endif()
   add_test(NAME "sample: c_api" COMMAND pneuma_sample_c_api ${PROJECT_SOURCE_DIR}/tests/data/golden_v1.pnb)
 endif()
+
+if(PNEUMA_BUILD_VULKAN)
+  add_subdirectory(vulkan_crowd)
+endif()

@@ -31,3 +31,17 @@ if(PNEUMA_VALIDATION_LAYER_JSON)
 else()
   message(STATUS "pneuma: Khronos validation layer not installed: no pneuma_vulkan_validation test")
 endif()
+
+# Linking: an engine that links libvulkan and calls its prototypes still works with
+# pneuma::vulkan linked in; and pneuma::vulkan alone adds no libvulkan dependency.
+find_package(Vulkan REQUIRED)
+add_executable(pneuma_vulkan_engine_link_check engine_link_check.cpp)
+target_link_libraries(pneuma_vulkan_engine_link_check PRIVATE pneuma::vulkan Vulkan::Vulkan)
+add_test(NAME pneuma_vulkan_engine_link COMMAND pneuma_vulkan_engine_link_check)
+set_tests_properties(pneuma_vulkan_engine_link PROPERTIES ENVIRONMENT "${_vk_env}" SKIP_RETURN_CODE 77)
+find_program(PNEUMA_READELF NAMES readelf)
+if(PNEUMA_READELF)
+  add_test(NAME pneuma_vulkan_no_link_dependency
+    COMMAND ${CMAKE_COMMAND} -DREADELF=${PNEUMA_READELF} -DEXE=$<TARGET_FILE:pneuma_vulkan_tests>
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_no_libvulkan.cmake)
+endif()
