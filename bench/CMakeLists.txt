@@ -5,3 +5,10 @@ add_executable(pneuma_bench bench_runtime.cpp roofline.cpp)
 target_link_libraries(pneuma_bench PRIVATE pneuma::runtime pneuma::baker_core benchmark::benchmark)
 # The machine-limit probes need AVX2+FMA code; they run only where the CPU has it.
 set_source_files_properties(roofline.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+
+# pneuma_bench_vulkan: the GPU evaluator (lavapipe here; scripts/gpu-bench.sh on a real GPU).
+if(PNEUMA_BUILD_VULKAN AND PNEUMA_BUILD_BAKER)
+  add_executable(pneuma_bench_vulkan bench_vulkan.cpp)
+  target_link_libraries(pneuma_bench_vulkan PRIVATE pneuma::vulkan pneuma_vulkan_volk pneuma::baker benchmark::benchmark_main)
+  target_compile_options(pneuma_bench_vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
+endif()
