@@ -72,6 +72,8 @@ Gpu& gpu() {
     static Gpu g;
     return g;
 }
+// Created before benchmark_main prints its context, so the device name is part of it.
+const bool kGpuCreated = (gpu(), true);
 
 // A model and a crowd batch on the GPU; the output is device-local, as in an engine.
 struct Crowd {

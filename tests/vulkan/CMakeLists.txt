@@ -35,7 +35,7 @@ endif()
 # Linking: an engine that links libvulkan and calls its prototypes still works with
 # pneuma::vulkan linked in; and pneuma::vulkan alone adds no libvulkan dependency.
 find_package(Vulkan REQUIRED)
-add_executable(pneuma_vulkan_engine_link_check engine_link_check.cpp)
+add_executable(pneuma_vulkan_engine_link_check engine_link_check.cpp header_alone.c)
 target_link_libraries(pneuma_vulkan_engine_link_check PRIVATE pneuma::vulkan Vulkan::Vulkan)
 add_test(NAME pneuma_vulkan_engine_link COMMAND pneuma_vulkan_engine_link_check)
 set_tests_properties(pneuma_vulkan_engine_link PROPERTIES ENVIRONMENT "${_vk_env}" SKIP_RETURN_CODE 77)
