@@ -204,3 +204,27 @@ TEST_CASE("vulkan: the golden v1 asset evaluates on the GPU to the recorded delt
     pn_vk_model_destroy(model);
     g.close();
 }
+
+TEST_CASE("vulkan: any valid asset means the same on both paths: float32 planes ignore a stored scale") {
+    // The loader accepts any finite scale >= 0; the CPU applies it to int16 planes only. Patch the
+    // scales of a float32 asset (and its checksum) and check the GPU does the same.
+    Gpu g;
+    if (!g.open()) return;
+    Asset a;
+    REQUIRE(random_asset(a, 300, 120, 5, PN_STORAGE_FLOAT32, 21));
+    pn_basis_info* bi = const_cast<pn_basis_info*>(a.baked.basis_info);
+    for (uint32_t m = 0; m < 5; ++m) bi[m].scale = bi[m].normal_scale = 3.f + m;
+    auto* h = (pn_file_header*)a.bytes.data();
+    h->checksum = pn_crc32(0, a.bytes.data() + h->header_size, size_t(h->total_size - h->header_size));
+    REQUIRE(pn_baked_load(a.bytes.data(), a.bytes.size(), &a.baked) == PN_OK);
+    pn_vk_model* model = g.upload(a.baked);
+    for (bool normals : {false, true}) {
+        Eval e;
+        e.normals = normals;
+        e.k = 5;
+        fill_weights(a.baked, e, 4);
+        CHECK(max_diff(gpu_eval(g, model, a, e), cpu_eval(a, e)) <= kBound);
+    }
+    pn_vk_model_destroy(model);
+    g.close();
+}

@@ -121,7 +121,9 @@ void main() {
         barrier();
         {
             const uint j = gl_LocalInvocationID.x;
-            const float scale = j < n ? uintBitsToFloat(meta[pc.meta_scales + 4u * (m0 + j) + scale_field]) : 0.0;
+            // int16 planes carry a per-basis scale; float planes are used as stored (the CPU path
+            // ignores pn_basis_info.scale for float32 too).
+            const float scale = j >= n ? 0.0 : (PN_INT16 != 0 ? uintBitsToFloat(meta[pc.meta_scales + 4u * (m0 + j) + scale_field]) : 1.0);
             for (uint g = 0u; g < NPCS_PER_INVOCATION; ++g) {
                 const uint npc = npc0 + g;
                 s_w[g][j] = (j < n && npc < pc.npc_count) ? weights[pc.w_base + npc * pc.w_stride + m0 + j] * scale : 0.0;
