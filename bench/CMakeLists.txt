@@ -7,8 +7,8 @@ target_link_libraries(pneuma_bench PRIVATE pneuma::runtime pneuma::baker_core be
 set_source_files_properties(roofline.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
 
 # pneuma_bench_vulkan: the GPU evaluator (lavapipe here; scripts/gpu-bench.sh on a real GPU).
-if(PNEUMA_BUILD_VULKAN AND PNEUMA_BUILD_BAKER)
+if(PNEUMA_BUILD_VULKAN)
   add_executable(pneuma_bench_vulkan bench_vulkan.cpp)
-  target_link_libraries(pneuma_bench_vulkan PRIVATE pneuma::vulkan pneuma_vulkan_volk pneuma::baker benchmark::benchmark_main)
+  target_link_libraries(pneuma_bench_vulkan PRIVATE pneuma::vulkan pneuma_vulkan_volk pneuma::baker_core benchmark::benchmark_main)
   target_compile_options(pneuma_bench_vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
 endif()

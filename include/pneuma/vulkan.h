@@ -47,7 +47,7 @@ typedef enum pn_vk_result {
     PN_VK_ERROR_NO_DEVICE,          /* the loader found no device that can run compute (standalone helper) */
     PN_VK_ERROR_VULKAN_CALL,        /* a Vulkan call failed: pn_vk_context_last_vk_result says which code */
     PN_VK_ERROR_OUT_OF_HOST_MEMORY, /* the host allocator returned null */
-    PN_VK_ERROR_UNSUPPORTED_DEVICE, /* the device lacks Vulkan 1.1, compute on this queue family or 7 storage buffers per stage */
+    PN_VK_ERROR_UNSUPPORTED_DEVICE, /* the device lacks Vulkan 1.1, compute on this queue family or 5 storage buffers per stage */
     PN_VK_ERROR_BUFFER_TOO_SMALL,   /* a caller buffer range is smaller than the size query says */
     PN_VK_ERROR_TOO_LARGE,          /* one NPC's output, the rest buffer or the model's run table exceeds the storage range */
     PN_VK_ERROR_NOT_UPLOADED,       /* the model's upload was never recorded (pn_vk_cmd_upload_model) */
@@ -116,7 +116,7 @@ typedef struct pn_vk_context_desc {
     VkDeviceSize max_storage_range;
 } pn_vk_context_desc;
 
-/* Loads Vulkan functions, checks the device (Vulkan 1.1, compute on queue_family, 7 storage
+/* Loads Vulkan functions, checks the device (Vulkan 1.1, compute on queue_family, 5 storage
  * buffers per stage) and creates the compute pipelines. The device must outlive the context. */
 pn_vk_result pn_vk_context_create(const pn_vk_context_desc* desc, pn_vk_context** out);
 /* Destroys pipelines and layouts (not the device). Destroy models and batches first. Null is a no-op. */
@@ -146,7 +146,7 @@ pn_vk_result pn_vk_cmd_upload_model(pn_vk_model* model, VkCommandBuffer cmd);
 void pn_vk_model_release_staging(pn_vk_model* model);
 /* Destroys the model (its buffers must no longer be in use). Null is a no-op. */
 void pn_vk_model_destroy(pn_vk_model* model);
-/* Basis chunks the bases are bound in: 1 unless the bases exceed the storage range. */
+/* Chunks (of whole 32-slot blocks) the bases are bound in: 1 unless the bases exceed the storage range. */
 uint32_t pn_vk_model_chunk_count(const pn_vk_model* model);
 /* Device bytes the model holds (bases, normal bases and tables; staging not included). */
 VkDeviceSize pn_vk_model_device_bytes(const pn_vk_model* model);
@@ -191,7 +191,7 @@ typedef struct pn_vk_batch_desc {
 VkDeviceSize pn_vk_batch_output_bytes(const pn_vk_model* model, uint32_t output, uint32_t npcs, VkDeviceSize out_stride,
                                       VkDeviceSize out_npc_stride);
 
-/* Validates the ranges and creates the descriptor sets (one per NPC chunk x basis chunk; one
+/* Validates the ranges and creates the descriptor sets (one per NPC chunk x block chunk; one
  * in total unless a range exceeds the storage limit). Allocates host memory. */
 pn_vk_result pn_vk_batch_create(pn_vk_context* ctx, const pn_vk_batch_desc* desc, pn_vk_batch** out);
 /* Destroys the batch (not the caller's buffers), once no submitted command uses it. Null is a no-op. */
@@ -199,7 +199,7 @@ void pn_vk_batch_destroy(pn_vk_batch* batch);
 /* The mapped weights (max_npcs x weight_stride floats) when the batch owns its weight buffer;
  * null when the caller passed one. Write before submitting the evaluation that reads them. */
 float* pn_vk_batch_weights(pn_vk_batch* batch);
-/* Descriptor sets the batch uses (NPC chunks x basis chunks). */
+/* Descriptor sets the batch uses (NPC chunks x block chunks). */
 uint32_t pn_vk_batch_set_count(const pn_vk_batch* batch);
 
 /* Synchronization around an evaluation, as a global memory barrier each side.
@@ -216,8 +216,8 @@ typedef struct pn_vk_sync {
 
 /* Per frame. Records the evaluation of the first `npc_count` NPCs (<= max_npcs) with the first
  * k bases (k <= basis_count: level of detail) into `cmd` (recording, outside a render pass):
- * the before barrier, one dispatch per chunk (barriers between chunks that add onto the same
- * output), the after barrier. Binds its own compute pipeline, descriptor set 0 and push
+ * the before barrier, one dispatch per chunk (chunks write disjoint outputs: no barrier between
+ * them), the after barrier. Binds its own compute pipeline, descriptor set 0 and push
  * constants: rebind yours afterwards. Allocates nothing. npc_count 0 records nothing. */
 pn_vk_result pn_vk_cmd_evaluate(pn_vk_batch* batch, VkCommandBuffer cmd, uint32_t npc_count, uint32_t k,
                                 const pn_vk_sync* sync /* null = defaults */);

@@ -138,7 +138,7 @@ pn_vk_result pn_vk_batch_create(pn_vk_context* ctx, const pn_vk_batch_desc* d, p
         return r;
     }
 
-    const pn_vk_buffer& planes = (d->flags & PN_VK_BATCH_NORMALS) ? m->normals : m->bases;
+    const pn_vk_buffer& bases = (d->flags & PN_VK_BATCH_NORMALS) ? m->normals : m->bases;
     const VkDeviceSize out_end = d->out.offset + d->out.size, w_end = b->weights.offset + b->weights.size;
     Binding rest{0, 4, 0};
     if (has_rest) {
@@ -157,9 +157,7 @@ pn_vk_result pn_vk_batch_create(pn_vk_context* ctx, const pn_vk_batch_desc* d, p
             const Chunk& ch = m->chunks[ci];
             VkDescriptorBufferInfo info[kBindingCount] = {
                 {m->meta.buffer, 0, m->meta.size},
-                {planes.buffer, ch.offset[0], ch.range[0]},
-                {planes.buffer, ch.offset[1], ch.range[1]},
-                {planes.buffer, ch.offset[2], ch.range[2]},
+                {bases.buffer, ch.offset, ch.range},
                 {b->weights.buffer, w.offset, w.range},
                 {d->out.buffer, o.offset, o.range},
                 has_rest ? VkDescriptorBufferInfo{d->rest.buffer, rest.offset, rest.range}
@@ -207,7 +205,11 @@ pn_vk_result pn_vk_cmd_evaluate(pn_vk_batch* b, VkCommandBuffer cmd, uint32_t np
     const bool dense = b->desc.output == PN_VK_OUTPUT_DENSE;
     const bool normals = (b->desc.flags & PN_VK_BATCH_NORMALS) != 0;
     PushConstants pc{};
-    pc.padded = m.padded_count;
+    pc.flags = normals ? kFlagNormals : 0;
+    pc.mode = dense ? kModeVertex : kModeSlot;
+    if (dense && b->desc.rest.buffer) pc.flags |= kFlagRest;
+    pc.basis_count = m.basis_count;
+    pc.k = k;
     pc.run_count = m.run_count;
     pc.w_stride = b->weight_stride;
     pc.out_stride = (uint32_t)(b->desc.out_stride / 4);
@@ -219,32 +221,16 @@ pn_vk_result pn_vk_cmd_evaluate(pn_vk_batch* b, VkCommandBuffer cmd, uint32_t np
     pc.meta_run_slot = m.meta_run_slot;
     const uint32_t max_items = c.max_groups_x * kWorkgroup;  // per dispatch along x
 
-    // Pass ci evaluates basis chunk ci. The first pass writes every element (dense: every vertex,
-    // with rest or zero where unaffected); later passes add onto the affected slots.
+    // Pass ci evaluates block chunk ci: dense, its vertex range (every vertex of the range
+    // written, rest or zero where unaffected); sparse, its slots. Every output float is written
+    // by exactly one invocation of one dispatch and never read, so the passes need no barrier
+    // between them (only models larger than the storage range have more than one chunk).
     for (uint32_t ci = 0; ci < m.chunk_count; ++ci) {
         const Chunk& ch = m.chunks[ci];
-        if (ci > 0 && ch.m_begin >= k) break;
-        if (ci > 0)
-            barrier(c, cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-                    VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
-        pc.m_begin = ch.m_begin;
-        pc.m_end = ch.m_end < k ? ch.m_end : k;
-        if (pc.m_end < pc.m_begin) pc.m_end = pc.m_begin;
-        pc.plane_x = ch.plane_base[0];
-        pc.plane_y = ch.plane_base[1];
-        pc.plane_z = ch.plane_base[2];
-        pc.flags = normals ? kFlagNormals : 0;
-        uint32_t items;
-        if (dense && ci == 0) {
-            pc.mode = kModeVertex;
-            if (b->desc.rest.buffer) pc.flags |= kFlagRest;
-            items = m.vertex_count;
-        } else {
-            pc.mode = kModeSlot;
-            if (ci > 0) pc.flags |= kFlagAccumulate;
-            if (dense) pc.flags |= kFlagScatter;
-            items = m.affected_count;
-        }
+        pc.slot_begin = ch.slot_begin;
+        pc.bases_base = ch.bases_base;
+        const uint32_t first = dense ? ch.vertex_begin : ch.slot_begin;
+        const uint32_t end = dense ? ch.vertex_end : ch.slot_end;
         for (uint32_t j = 0; j * b->npc_chunk < npc_count; ++j) {
             const uint32_t n0 = j * b->npc_chunk;
             pc.npc_count = npc_count - n0 < b->npc_chunk ? npc_count - n0 : b->npc_chunk;
@@ -252,9 +238,9 @@ pn_vk_result pn_vk_cmd_evaluate(pn_vk_batch* b, VkCommandBuffer cmd, uint32_t np
             pc.out_base = b->out_base[j];
             c.vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, c.pipeline_layout, 0, 1,
                                          &b->sets[j * m.chunk_count + ci], 0, nullptr);
-            for (uint32_t i0 = 0; i0 < items; i0 += max_items) {
+            for (uint32_t i0 = first; i0 < end; i0 += max_items) {
                 pc.item_base = i0;
-                pc.item_end = items - i0 < max_items ? items : i0 + max_items;
+                pc.item_end = end - i0 < max_items ? end : i0 + max_items;
                 c.vk.vkCmdPushConstants(cmd, c.pipeline_layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(pc), &pc);
                 c.vk.vkCmdDispatch(cmd, (pc.item_end - i0 + kWorkgroup - 1) / kWorkgroup,
                                    (pc.npc_count + kNpcsPerInvocation - 1) / kNpcsPerInvocation, 1);

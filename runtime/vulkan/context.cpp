@@ -24,7 +24,7 @@ const char* const kMessages[PN_VK_ERROR_COUNT_] = {
     "no Vulkan device that can run compute shaders was found",
     "a Vulkan call failed (see pn_vk_context_last_vk_result)",
     "the host allocator returned null",
-    "the device lacks Vulkan 1.1, compute on the queue family, or 7 storage buffers per shader stage",
+    "the device lacks Vulkan 1.1, compute on the queue family, or 5 storage buffers per shader stage",
     "a buffer range is smaller than the size query says",
     "one NPC's output, the rest buffer or the model's run table exceeds the device's storage buffer range",
     "the model's upload was never recorded (call pn_vk_cmd_upload_model first)",

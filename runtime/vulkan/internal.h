@@ -17,18 +17,19 @@ namespace pneuma::vk {
 constexpr uint32_t kWorkgroup = 64;
 constexpr uint32_t kNpcsPerInvocation = 4;
 constexpr uint32_t kModeVertex = 0, kModeSlot = 1;
-constexpr uint32_t kFlagRest = 1, kFlagAccumulate = 2, kFlagNormals = 4, kFlagScatter = 8;
-constexpr uint32_t kBindingCount = 7;  // meta, plane x, y, z, weights, out, rest
+constexpr uint32_t kFlagRest = 1, kFlagNormals = 4;
+constexpr uint32_t kBindingCount = 5;  // meta, bases, weights, out, rest
+constexpr uint32_t kBlockSlots = PN_BLOCK_SLOTS;  // 32: slots per AoSoA block of the bases
 
 struct PushConstants {
-    uint32_t mode, flags, item_base, item_end, padded, run_count, m_begin, m_end;
-    uint32_t plane_x, plane_y, plane_z;
+    uint32_t mode, flags, item_base, item_end;
+    uint32_t basis_count, k, slot_begin, bases_base, run_count;
     uint32_t npc_count, w_base, w_stride;
     uint32_t out_base, out_stride, out_npc_stride;
     uint32_t rest_base, rest_stride;
     uint32_t meta_scales, meta_runs, meta_run_slot;
 };
-static_assert(sizeof(PushConstants) == 88, "push constants must stay within the 128-byte minimum");
+static_assert(sizeof(PushConstants) == 80, "push constants must stay within the 128-byte minimum");
 
 // Host memory through the caller's VkAllocationCallbacks (or malloc). Objects are plain structs
 // created with host_new and destroyed with host_delete; no exceptions, no RTTI.
@@ -87,12 +88,16 @@ struct pn_vk_context {
 
 namespace pneuma::vk {
 
-// A basis chunk: bases [m_begin, m_end) bound as three plane descriptors.
+// A chunk of whole 32-slot blocks of the bases, bound as one descriptor: slots
+// [slot_begin, slot_end) (slot_end <= affected_count), and the vertices [vertex_begin,
+// vertex_end) whose dense output it writes. The vertex ranges of the chunks partition
+// [0, vertex_count): each holds the affected vertices of the chunk's slots and the unaffected
+// vertices between them (runs are sorted, so slots increase with the vertex index).
 struct Chunk {
-    uint32_t m_begin, m_end;
-    VkDeviceSize offset[3];  // descriptor offsets (aligned) into the bases buffer, per component
-    VkDeviceSize range[3];
-    uint32_t plane_base[3];  // element index of (m_begin, c, slot 0) inside each descriptor
+    uint32_t slot_begin, slot_end;
+    uint32_t vertex_begin, vertex_end;
+    VkDeviceSize offset, range;  // descriptor (offset aligned down) into the bases buffer
+    uint32_t bases_base;         // element index of (slot_begin, basis 0, x) inside the descriptor
 };
 
 }  // namespace pneuma::vk

@@ -1,6 +1,6 @@
 // A baked asset's static data on the GPU: bases, normal bases, basis scales and vertex runs in
 // the .pnb layout (docs/format.md "Vulkan buffers"), uploaded once through a staging buffer,
-// and the plan of basis chunks that keeps every descriptor within maxStorageBufferRange.
+// and the plan of block chunks that keeps every descriptor within maxStorageBufferRange.
 #include "internal.h"
 
 using namespace pneuma::vk;
@@ -19,37 +19,37 @@ void destroy_model(pn_vk_model* m) {
     host_delete(c->host_cb(), m);
 }
 
-// Splits the bases into chunks of whole bases. A chunk [m0, m1) is bound as three descriptors
-// (x, y and z planes of basis m0 onwards), each spanning ((m1 - m0 - 1) * 3 + 1) planes, so a
-// chunk of one basis needs only one plane (padded_count values, at most 64 MiB for the largest
-// asset the loader accepts): every valid asset fits any conformant device (128 MiB minimum).
-pn_vk_result plan_chunks(pn_vk_model* m) {
+// Splits the bases into chunks of whole 32-slot blocks (a block holds all M bases of its 32
+// slots: M * 96 values, at most 384 KiB for M = 1024 float32), as many blocks per chunk as one
+// descriptor can span after the worst-case alignment slack. Every valid asset therefore binds
+// on any conformant device (maxStorageBufferRange >= 128 MiB).
+pn_vk_result plan_chunks(pn_vk_model* m, const pn_vertex_run* runs) {
     const pn_vk_context& c = *m->ctx;
-    const VkDeviceSize plane = (VkDeviceSize)m->padded_count * m->elem;
-    const VkDeviceSize room = c.storage_range - c.offset_alignment;  // worst-case alignment slack
-    uint32_t per_chunk = m->basis_count;
-    if (plane > 0) {
-        if (plane > room) return PN_VK_ERROR_TOO_LARGE;
-        const VkDeviceSize planes = room / plane;  // planes one descriptor can span
-        const VkDeviceSize bases = (planes - 1) / 3 + 1;
-        if (bases < per_chunk) per_chunk = (uint32_t)bases;
-    }
-    m->chunk_count = (m->basis_count + per_chunk - 1) / per_chunk;
+    const VkDeviceSize block = (VkDeviceSize)m->basis_count * 3 * kBlockSlots * m->elem;
+    const VkDeviceSize room = c.storage_range - c.offset_alignment;
+    if (block > room) return PN_VK_ERROR_TOO_LARGE;
+    const uint32_t blocks = m->padded_count / kBlockSlots;
+    const VkDeviceSize fit = room / block;
+    const uint32_t per_chunk = blocks == 0 ? 1 : (fit < blocks ? (uint32_t)fit : blocks);
+    m->chunk_count = blocks == 0 ? 1 : (blocks + per_chunk - 1) / per_chunk;
     m->chunks = host_array<Chunk>(c.host_cb(), m->chunk_count);
     if (!m->chunks) return PN_VK_ERROR_OUT_OF_HOST_MEMORY;
     const VkDeviceSize buffer_end = m->bases.size;
+    uint32_t r = 0, run_slot = 0;  // run containing the chunk's first slot, and that run's first slot
     for (uint32_t i = 0; i < m->chunk_count; ++i) {
         Chunk& ch = m->chunks[i];
-        ch.m_begin = i * per_chunk;
-        ch.m_end = ch.m_begin + per_chunk < m->basis_count ? ch.m_begin + per_chunk : m->basis_count;
-        const VkDeviceSize span = ((VkDeviceSize)(ch.m_end - ch.m_begin - 1) * 3 + 1) * plane;
-        for (uint32_t comp = 0; comp < 3; ++comp) {
-            const VkDeviceSize off = ((VkDeviceSize)ch.m_begin * 3 + comp) * plane;
-            const Binding b = bind_range(c, off, span, m->elem, buffer_end);
-            ch.offset[comp] = b.offset;
-            ch.range[comp] = b.range;
-            ch.plane_base[comp] = b.first_element;
-        }
+        const uint32_t b0 = i * per_chunk, b1 = b0 + per_chunk < blocks ? b0 + per_chunk : blocks;
+        ch.slot_begin = b0 * kBlockSlots;
+        ch.slot_end = b1 * kBlockSlots < m->affected_count ? b1 * kBlockSlots : m->affected_count;
+        // The vertex of slot_begin starts this chunk's vertex range (vertex 0 for the first).
+        while (r < m->run_count && run_slot + runs[r].count <= ch.slot_begin) run_slot += runs[r++].count;
+        ch.vertex_begin = i == 0 ? 0 : runs[r].first + (ch.slot_begin - run_slot);
+        if (i > 0) m->chunks[i - 1].vertex_end = ch.vertex_begin;
+        ch.vertex_end = m->vertex_count;
+        const Binding bb = bind_range(c, (VkDeviceSize)b0 * block, (VkDeviceSize)(b1 - b0) * block, m->elem, buffer_end);
+        ch.offset = bb.offset;
+        ch.range = bb.range;
+        ch.bases_base = bb.first_element;
     }
     return PN_VK_OK;
 }
@@ -93,7 +93,7 @@ pn_vk_result pn_vk_model_create(pn_vk_context* ctx, const pn_baked* baked, pn_vk
     if (r == PN_VK_OK) r = pn_vk_buffer_create(ctx, bases_alloc, dst, PN_VK_MEMORY_DEVICE, &m->bases);
     if (r == PN_VK_OK && m->has_normals) r = pn_vk_buffer_create(ctx, bases_alloc, dst, PN_VK_MEMORY_DEVICE, &m->normals);
     if (r == PN_VK_OK) r = pn_vk_buffer_create(ctx, staging, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, PN_VK_MEMORY_UPLOAD, &m->staging);
-    if (r == PN_VK_OK) r = plan_chunks(m);
+    if (r == PN_VK_OK) r = plan_chunks(m, baked->runs);
     if (r != PN_VK_OK) {
         destroy_model(m);
         return r;

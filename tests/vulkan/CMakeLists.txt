@@ -3,7 +3,7 @@
 # the suite runs on any CI machine. A separate executable so pneuma_tests never needs Vulkan.
 add_executable(pneuma_vulkan_tests ../main.cpp test_vulkan_eval.cpp test_vulkan_api.cpp)
 # pneuma_vulkan_volk: the tests call a few raw Vulkan functions (the library's loaded pointers).
-target_link_libraries(pneuma_vulkan_tests PRIVATE pneuma::vulkan pneuma_vulkan_volk pneuma::baker doctest::doctest)
+target_link_libraries(pneuma_vulkan_tests PRIVATE pneuma::vulkan pneuma_vulkan_volk pneuma::baker_core doctest::doctest)
 target_compile_definitions(pneuma_vulkan_tests PRIVATE PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/../data")
 target_compile_options(pneuma_vulkan_tests PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
 

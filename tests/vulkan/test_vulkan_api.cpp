@@ -65,7 +65,7 @@ struct CountingDevice {
 
 }  // namespace
 
-TEST_CASE("vulkan: frames change only the weights; per-frame calls allocate no host memory") {
+TEST_CASE("vulkan: frames change only the weights and per-frame calls allocate no host memory") {
     CountingHost host;
     Gpu g;
     if (!g.open(0, &host.cb)) return;

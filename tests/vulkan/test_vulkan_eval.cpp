@@ -15,8 +15,9 @@ TEST_CASE("vulkan: single NPC equals the scalar reference: dense, rest, sparse, 
     const uint32_t M = 7, N = 1200;
     int cases = 0;
     for (uint32_t storage : {PN_STORAGE_INT16, PN_STORAGE_FLOAT32})
-        // 0 and 1 affected vertices, around the 64-wide workgroup, and a large odd count
-        for (uint32_t affected : {0u, 1u, 63u, 64u, 65u, 1000u}) {
+        // 0 and 1 affected vertices, around the 32-slot block and the 64-wide workgroup, and a
+        // large count that is not a multiple of either
+        for (uint32_t affected : {0u, 1u, 31u, 32u, 33u, 63u, 64u, 65u, 1000u}) {
             Asset a;
             REQUIRE(random_asset(a, N, affected, M, storage, affected * 7 + storage));
             REQUIRE(pn_baked_affected_count(&a.baked) == affected);
@@ -110,22 +111,28 @@ TEST_CASE("vulkan: batched NPCs in one dispatch equal pn_evaluate_batch and pn_e
 }
 
 TEST_CASE("vulkan: bases and outputs bound in chunks under a small storage range give the same result") {
-    // 256 bytes of alignment slack at most; planes of 256 slots are 1 KiB (float) or 512 B (int16),
-    // so with a 4 KiB range each chunk holds 1 (float) or 3 (int16) of the 7 bases, and one
-    // NPC's dense output (300 x 12 B) fills a range on its own.
+    // The device's offset alignment (4..256 bytes) is kept as slack; a 32-slot block of 7 bases
+    // is 2688 B (float) or 1344 B (int16), so with a 4 KiB range each chunk holds 1 (float) or
+    // 2..3 (int16, depending on that alignment) of the 8 blocks (250 slots), and one NPC's dense
+    // output (300 x 12 B) fills a range on its own.
     const VkDeviceSize range = 4096;
     Gpu g;
     if (!g.open(range)) return;
     CHECK(pn_vk_context_storage_range(g.ctx) == range);
     const uint32_t M = 7;
-    for (uint32_t storage : {PN_STORAGE_INT16, PN_STORAGE_FLOAT32}) {
+    for (uint32_t storage : {PN_STORAGE_INT16, PN_STORAGE_FLOAT32})
+      for (uint32_t affected : {250u, 33u}) {  // 8 blocks, the last one partial; 2 blocks, 1 slot in the last
         Asset a;
-        REQUIRE(random_asset(a, 300, 250, M, storage, 11 + storage));
+        REQUIRE(random_asset(a, 300, affected, M, storage, 11 + storage + affected));
         pn_vk_model* model = g.upload(a.baked);
-        const uint32_t chunks = pn_vk_model_chunk_count(model);
+        const uint32_t chunks = pn_vk_model_chunk_count(model), blocks = (affected + 31) / 32;
         CAPTURE(storage);
-        CHECK(chunks >= 3);
-        MESSAGE("storage " << storage << ": " << chunks << " basis chunks under a " << range << "-byte range");
+        CAPTURE(affected);
+        if (storage == PN_STORAGE_FLOAT32)
+            CHECK(chunks == blocks);
+        else
+            CHECK((chunks == (blocks + 2) / 3 || chunks == (blocks + 1) / 2));
+        MESSAGE("storage " << storage << ": " << chunks << " block chunks under a " << range << "-byte range");
         for (uint32_t k : {M, 4u, 2u, 1u, 0u})
             for (uint32_t output : {PN_VK_OUTPUT_DENSE, PN_VK_OUTPUT_SPARSE})
                 for (bool normals : {false, true}) {
@@ -141,10 +148,14 @@ TEST_CASE("vulkan: bases and outputs bound in chunks under a small storage range
                     CAPTURE(normals);
                     uint32_t sets = 0;
                     CHECK(max_diff(gpu_eval(g, model, a, e, &sets), cpu_eval(a, e)) <= kBound);
-                    CHECK(sets > chunks);  // NPCs split too: 5 NPCs do not fit one range
+                    // NPCs split too where 5 NPCs' output does not fit one range (33 sparse slots do)
+                    if (output == PN_VK_OUTPUT_DENSE || affected == 250)
+                        CHECK(sets > chunks);
+                    else
+                        CHECK(sets == chunks);
                 }
         pn_vk_model_destroy(model);
-    }
+      }
     {  // one NPC's output larger than the range is refused with a clear code
         Asset a;
         REQUIRE(random_asset(a, 1200, 10, 2, PN_STORAGE_FLOAT32, 5));

@@ -1,10 +1,12 @@
 // Blends the first-K baked delta bases for up to NPCS_PER_INVOCATION characters per invocation:
-// delta(i) = sum over m in [m_begin, m_end) of (w_m * scale_m) * U_m(i). This is eq. 8 of the
+// delta(i) = sum over m < k of (w_m * scale_m) * U_m(i). This is eq. 8 of the
 // paper after baking (x(s, v) = x_rest + sum_m w_m(s, v) U_m, DESIGN.md "Why the runtime can skip
 // the solve"), the same sum runtime/kernels_impl.h computes on the CPU.
 //
-// Compiled twice: PN_INT16 = 0 (float32 planes) and 1 (int16 planes read as packed uint words,
+// Compiled twice: PN_INT16 = 0 (float32 bases) and 1 (int16 bases read as packed uint words,
 // so no 16-bit storage feature is needed). Buffer layout: docs/format.md, "Vulkan buffers".
+// Within a 32-slot block the 32 invocations of consecutive slots read 32 consecutive values of
+// one component: 128 bytes (float32) or 64 bytes (int16) in one coalesced load.
 #version 450
 
 #ifndef PN_INT16
@@ -17,32 +19,33 @@
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 // Modes and flags (must match runtime/vulkan/internal.h).
-#define MODE_VERTEX 0u // one invocation per vertex, dense output, every vertex written
-#define MODE_SLOT 1u   // one invocation per affected slot (sparse output, or scatter onto dense)
-#define FLAG_REST 1u       // add the rest attribute (MODE_VERTEX)
-#define FLAG_ACCUMULATE 2u // add onto the output (later basis chunks)
-#define FLAG_NORMALS 4u    // use the normal scales
-#define FLAG_SCATTER 8u    // MODE_SLOT writes at the slot's vertex (dense output)
+#define MODE_VERTEX 0u // one invocation per vertex, dense output, every vertex of the range written
+#define MODE_SLOT 1u   // one invocation per affected slot, sparse output
+#define FLAG_REST 1u    // add the rest attribute (MODE_VERTEX)
+#define FLAG_NORMALS 4u // use the normal scales
+
+// Bases are blocked AoSoA (docs/format.md, BPOS): value (slot i, basis m, component c) is
+// element ((i / 32) * M * 3 + m * 3 + c) * 32 + i % 32. A dispatch sees one chunk of whole
+// blocks, starting at slot `slot_begin` (a multiple of 32) at element `bases_base` of binding 1.
+#define BLOCK 32u
 
 layout(push_constant) uniform Params {
     uint mode;
     uint flags;
     uint item_base;      // first vertex (MODE_VERTEX) or slot (MODE_SLOT) of this dispatch
     uint item_end;       // one past the last
-    uint padded;         // plane length (pn_baked_info.padded_count)
+    uint basis_count;    // M: bases per block (pn_baked_info.basis_count)
+    uint k;              // bases blended: the first k (level of detail)
+    uint slot_begin;     // first slot of the bound chunk (multiple of 32)
+    uint bases_base;     // element index of (slot_begin, basis 0, x) in binding 1
     uint run_count;
-    uint m_begin;        // bases of this pass
-    uint m_end;
-    uint plane_x;        // element index of (m_begin, x plane, slot 0) in binding 1 (2, 3 for y, z)
-    uint plane_y;
-    uint plane_z;
     uint npc_count;      // NPCs in this dispatch
-    uint w_base;         // float index of NPC 0's weight 0 in binding 4
+    uint w_base;         // float index of NPC 0's weight 0 in binding 2
     uint w_stride;       // floats between NPCs' weights
-    uint out_base;       // float index of NPC 0, element 0 in binding 5
+    uint out_base;       // float index of NPC 0, element 0 in binding 3
     uint out_stride;     // floats between elements
     uint out_npc_stride; // floats between NPCs
-    uint rest_base;      // float index of vertex 0 in binding 6
+    uint rest_base;      // float index of vertex 0 in binding 4
     uint rest_stride;
     uint meta_scales;    // uint index in binding 0 of basis_info[0] (4 words per basis)
     uint meta_runs;      // uint index of runs[0] (first, count)
@@ -51,25 +54,19 @@ layout(push_constant) uniform Params {
 
 layout(std430, set = 0, binding = 0) readonly buffer Meta { uint meta[]; };
 #if PN_INT16
-layout(std430, set = 0, binding = 1) readonly buffer PlaneX { uint px[]; };
-layout(std430, set = 0, binding = 2) readonly buffer PlaneY { uint py[]; };
-layout(std430, set = 0, binding = 3) readonly buffer PlaneZ { uint pz[]; };
-// int16 element e of a plane binding: half (e & 1) of little-endian word e >> 1, sign-extended.
-float q16(uint word, uint e) { return float(bitfieldExtract(int(word), int((e & 1u) * 16u), 16)); }
-vec3 basis_value(uint e) { return vec3(q16(px[(e + pc.plane_x) >> 1], e + pc.plane_x),
-                                       q16(py[(e + pc.plane_y) >> 1], e + pc.plane_y),
-                                       q16(pz[(e + pc.plane_z) >> 1], e + pc.plane_z)); }
+layout(std430, set = 0, binding = 1) readonly buffer Bases { uint bases[]; };
+// int16 element e: half (e & 1) of little-endian word e >> 1, sign-extended.
+float q16(uint e) { return float(bitfieldExtract(int(bases[e >> 1]), int((e & 1u) * 16u), 16)); }
+vec3 basis_value(uint e) { return vec3(q16(e), q16(e + BLOCK), q16(e + 2u * BLOCK)); }
 #else
-layout(std430, set = 0, binding = 1) readonly buffer PlaneX { float px[]; };
-layout(std430, set = 0, binding = 2) readonly buffer PlaneY { float py[]; };
-layout(std430, set = 0, binding = 3) readonly buffer PlaneZ { float pz[]; };
-vec3 basis_value(uint e) { return vec3(px[e + pc.plane_x], py[e + pc.plane_y], pz[e + pc.plane_z]); }
+layout(std430, set = 0, binding = 1) readonly buffer Bases { float bases[]; };
+vec3 basis_value(uint e) { return vec3(bases[e], bases[e + BLOCK], bases[e + 2u * BLOCK]); }
 #endif
-layout(std430, set = 0, binding = 4) readonly buffer Weights { float weights[]; };
-layout(std430, set = 0, binding = 5) buffer Out { float outv[]; };
-layout(std430, set = 0, binding = 6) readonly buffer Rest { float rest[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Weights { float weights[]; };
+layout(std430, set = 0, binding = 3) buffer Out { float outv[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Rest { float rest[]; };
 
-// Effective weights (w * scale) of this workgroup's NPCs for one chunk of WORKGROUP bases.
+// Effective weights (w * scale) of this workgroup's NPCs for one group of WORKGROUP bases.
 shared float s_w[NPCS_PER_INVOCATION][WORKGROUP];
 
 uint run_first(uint r) { return meta[pc.meta_runs + 2u * r]; }
@@ -83,7 +80,7 @@ void main() {
 
     // Which slot this invocation blends, and which output element it writes.
     bool affected = false;
-    uint slot = 0u, element = item;
+    uint slot = 0u;
     if (in_range) {
         if (pc.mode == MODE_VERTEX) {
             // Last run starting at or before the vertex (runs are sorted and disjoint).
@@ -100,24 +97,19 @@ void main() {
         } else {
             affected = true;
             slot = item;
-            if ((pc.flags & FLAG_SCATTER) != 0u) {
-                uint lo = 0u, hi = pc.run_count;
-                while (lo < hi) {
-                    const uint mid = (lo + hi) >> 1;
-                    if (run_slot(mid) <= slot) lo = mid + 1u; else hi = mid;
-                }
-                const uint r = lo - 1u;
-                element = run_first(r) + (slot - run_slot(r));
-            }
         }
     }
 
     vec3 acc[NPCS_PER_INVOCATION];
     for (uint g = 0u; g < NPCS_PER_INVOCATION; ++g) acc[g] = vec3(0.0);
 
+    // The chunk's blocks start at slot_begin; basis m of slot `slot` starts 96 elements after
+    // basis m - 1 inside the slot's block.
+    const uint local = slot - pc.slot_begin;
+    const uint block_elems = pc.basis_count * 3u * BLOCK;
     const uint scale_field = (pc.flags & FLAG_NORMALS) != 0u ? 1u : 0u;
-    for (uint m0 = pc.m_begin; m0 < pc.m_end; m0 += WORKGROUP) {
-        const uint n = min(WORKGROUP, pc.m_end - m0);
+    for (uint m0 = 0u; m0 < pc.k; m0 += WORKGROUP) {
+        const uint n = min(WORKGROUP, pc.k - m0);
         barrier();
         {
             const uint j = gl_LocalInvocationID.x;
@@ -131,8 +123,8 @@ void main() {
         }
         barrier();
         if (affected) {
-            uint e = (m0 - pc.m_begin) * 3u * pc.padded + slot;
-            for (uint j = 0u; j < n; ++j, e += 3u * pc.padded) {
+            uint e = pc.bases_base + (local / BLOCK) * block_elems + m0 * 3u * BLOCK + local % BLOCK;
+            for (uint j = 0u; j < n; ++j, e += 3u * BLOCK) {
                 const vec3 b = basis_value(e);
                 for (uint g = 0u; g < NPCS_PER_INVOCATION; ++g) acc[g] += s_w[g][j] * b;
             }
@@ -148,9 +140,8 @@ void main() {
     for (uint g = 0u; g < NPCS_PER_INVOCATION; ++g) {
         const uint npc = npc0 + g;
         if (npc >= pc.npc_count) break;
-        const uint o = pc.out_base + npc * pc.out_npc_stride + element * pc.out_stride;
-        vec3 v = base + acc[g];
-        if ((pc.flags & FLAG_ACCUMULATE) != 0u) v = vec3(outv[o], outv[o + 1u], outv[o + 2u]) + acc[g];
+        const uint o = pc.out_base + npc * pc.out_npc_stride + item * pc.out_stride;
+        const vec3 v = base + acc[g];
         outv[o] = v.x;
         outv[o + 1u] = v.y;
         outv[o + 2u] = v.z;
