@@ -1,5 +1,6 @@
 # Decides the default of PNEUMA_BUILD_VULKAN: ON when the Vulkan headers, glslc, spirv-val and
-# volk (header + volk.c) are all found, OFF otherwise with a message naming what is missing.
+# volk (header + volk.c) are all found (and not cross-compiling), OFF otherwise with a message
+# naming what is missing.
 find_package(Vulkan QUIET COMPONENTS glslc)
 find_program(PNEUMA_GLSLC NAMES glslc HINTS ${Vulkan_GLSLC_EXECUTABLE})
 find_program(PNEUMA_SPIRV_VAL NAMES spirv-val)
@@ -19,6 +20,11 @@ if(NOT PNEUMA_VOLK_INCLUDE_DIR OR NOT EXISTS ${PNEUMA_VOLK_INCLUDE_DIR}/volk.c)
 endif()
 if(_pneuma_vk_missing)
   set(_pneuma_vk_default OFF)
+elseif(CMAKE_CROSSCOMPILING)
+  # The Vulkan tests need a Vulkan implementation for the target (lavapipe runs on the build
+  # machine, not under qemu): opt in with -DPNEUMA_BUILD_VULKAN=ON.
+  set(_pneuma_vk_default OFF)
+  message(STATUS "pneuma: Vulkan evaluator off by default when cross-compiling")
 else()
   set(_pneuma_vk_default ON)
 endif()

@@ -24,10 +24,16 @@ doctest_discover_tests(pneuma_vulkan_tests
 find_file(PNEUMA_VALIDATION_LAYER_JSON VkLayer_khronos_validation.json
   PATHS /usr/share/vulkan/explicit_layer.d /usr/local/share/vulkan/explicit_layer.d /etc/vulkan/explicit_layer.d NO_DEFAULT_PATH)
 if(PNEUMA_VALIDATION_LAYER_JSON)
+  set(_val_env ${_vk_env} VK_INSTANCE_LAYERS=VK_LAYER_KHRONOS_validation PNEUMA_VK_VALIDATION=1)
+  if(PNEUMA_SANITIZE MATCHES "address")
+    # The validation layer (1.3.239) leaks about 40 KB of its own allocations per run and is
+    # unloaded at vkDestroyInstance, so LSan cannot suppress it by name. Leak checking stays on
+    # for pneuma_vulkan_tests' own entries, which run the same code without the layer.
+    list(APPEND _val_env ASAN_OPTIONS=detect_leaks=0)
+  endif()
   add_test(NAME pneuma_vulkan_validation COMMAND pneuma_vulkan_tests)
   set_tests_properties(pneuma_vulkan_validation PROPERTIES
-    ENVIRONMENT "${_vk_env};VK_INSTANCE_LAYERS=VK_LAYER_KHRONOS_validation;PNEUMA_VK_VALIDATION=1"
-    SKIP_REGULAR_EXPRESSION "PNEUMA_VK_SKIP")
+    ENVIRONMENT "${_val_env}" SKIP_REGULAR_EXPRESSION "PNEUMA_VK_SKIP")
 else()
   message(STATUS "pneuma: Khronos validation layer not installed: no pneuma_vulkan_validation test")
 endif()
