@@ -33,7 +33,7 @@ add_subdirectory(runtime)
 if(PNEUMA_BUILD_VULKAN)
   add_subdirectory(runtime/vulkan)
 endif()
-if(PNEUMA_BUILD_BAKER OR PNEUMA_BUILD_TESTS)
+if(PNEUMA_BUILD_BAKER OR PNEUMA_BUILD_TESTS OR PNEUMA_BUILD_BENCH)  # baker_core: test and benchmark assets
   add_subdirectory(baker)
 endif()
 if(PNEUMA_BUILD_TESTS)

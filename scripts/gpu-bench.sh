@@ -5,8 +5,8 @@
 #
 # Environment: BUILD_DIR (default build-gpu-bench), MIN_TIME (default 0.2 s per benchmark),
 # JOBS (default nproc), PNEUMA_VK_DEVICE=index to pick a device (default: first discrete GPU).
-# Needs the packages of TOOLCHAIN.md (cmake, ninja, g++, libvulkan-dev, glslc, spirv-tools,
-# libvulkan-volk-dev, libbenchmark-dev, Eigen, GLM, nlohmann-json) and a Vulkan driver
+# Needs cmake, ninja, g++, libvulkan-dev, glslc, spirv-tools, libvulkan-volk-dev,
+# libbenchmark-dev and nlohmann-json3-dev (scripts/install-deps.sh installs them) and a Vulkan driver
 # (NVIDIA: the driver's nvidia_icd.json under /usr/share/vulkan/icd.d or /etc/vulkan/icd.d).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -18,7 +18,7 @@ jobs=${JOBS:-$(nproc)}
 unset VK_ICD_FILENAMES VK_DRIVER_FILES VK_INSTANCE_LAYERS
 
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPNEUMA_BUILD_VULKAN=ON \
-  -DPNEUMA_BUILD_BENCH=ON -DPNEUMA_BUILD_BAKER=ON -DPNEUMA_BUILD_TESTS=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
+  -DPNEUMA_BUILD_BENCH=ON -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_TESTS=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
 ninja -C "$build" -j "$jobs" pneuma_bench_vulkan
 
 if command -v vulkaninfo >/dev/null 2>&1; then
