@@ -2,7 +2,8 @@
 # so the runtime tests can be cross-built for AArch64 with nothing but the standard library.
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 add_library(pneuma_baker_core STATIC
-  io.cpp container_writer.cpp baked_writer.cpp info.cpp synthetic_asset.cpp)
+  io.cpp container_writer.cpp baked_writer.cpp info.cpp synthetic_asset.cpp
+  clip_table.cpp clip_import.cpp clip_fit.cpp clip_writer.cpp clip_anim.cpp)
 add_library(pneuma::baker_core ALIAS pneuma_baker_core)
 target_link_libraries(pneuma_baker_core PUBLIC pneuma::runtime PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(pneuma_baker_core PRIVATE -Wall -Wextra)
@@ -21,6 +22,6 @@ add_library(pneuma::baker ALIAS pneuma_baker)
 target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
-add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp)
+add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

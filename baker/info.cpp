@@ -4,6 +4,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "pneuma/baker/clip.hpp"
 #include "pneuma/pneuma.h"
 
 namespace pneuma::baker {
@@ -88,6 +89,14 @@ Status describe_asset(std::span<const uint8_t> bytes, const std::string& name, s
         j["kind"] = "baked";
         j["container"] = container_json(b.container);
         j["baked"] = baked_json(b);
+    } else if (magic == PN_MAGIC_CLIP) {
+        pn_clip c;
+        const pn_result r = pn_clip_load(bytes.data(), bytes.size(), &c);
+        if (r != PN_OK) return Status::error(name + ": invalid breath clip (.pnc): " + pn_result_message(r));
+        j["kind"] = "clip";
+        j["container"] = container_json(c.container);
+        j["clip"] = nlohmann::json::parse(describe_clip_json(c));
+        j["metadata"] = metadata_json(c.meta, c.meta_size);
     } else if (magic == PN_MAGIC_MODEL || magic == PN_MAGIC_CLIP) {
         // Container-level view; the model and clip readers add their own details.
         pn_container c;

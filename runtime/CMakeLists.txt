@@ -1,7 +1,8 @@
 # pneuma::runtime: the engine-facing library. Links only the C++ standard library; built
 # without exceptions and RTTI so engines that disable both can link it.
 add_library(pneuma_runtime STATIC
-  container.cpp baked.cpp weights.cpp evaluate.cpp cpu.cpp kernels_scalar.cpp)
+  container.cpp baked.cpp weights.cpp evaluate.cpp cpu.cpp kernels_scalar.cpp
+  clip.cpp breath.cpp)
 add_library(pneuma::runtime ALIAS pneuma_runtime)
 set_target_properties(pneuma_runtime PROPERTIES OUTPUT_NAME pneuma EXPORT_NAME runtime)
 target_include_directories(pneuma_runtime PUBLIC

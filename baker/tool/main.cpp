@@ -17,6 +17,8 @@ namespace {
 
 const Command kCommands[] = {
     {"info", "print an asset's header, sections and metadata as JSON", "info FILE", &cmd_info},
+    {"clip", "import a spirometer/belt recording into a breath clip (--sample: clip to CSV)", "clip IN.csv --out OUT.pnc", &cmd_clip},
+    {"breath", "bake procedural breathing into a breath clip", "breath --state S --out OUT.pnc", &cmd_breath},
 };
 
 void usage(FILE* f) {

@@ -1,0 +1,129 @@
+// Delimited numeric text (CSV, TSV, semicolons, blanks) with errors that name the line.
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+#include "pneuma/baker/clip.hpp"
+
+namespace pneuma::baker {
+namespace {
+
+std::string_view trim(std::string_view s) {
+    while (!s.empty() && std::isspace((unsigned char)s.front())) s.remove_prefix(1);
+    while (!s.empty() && std::isspace((unsigned char)s.back())) s.remove_suffix(1);
+    if (s.size() >= 2 && (s.front() == '"' || s.front() == '\'') && s.back() == s.front()) s = s.substr(1, s.size() - 2);
+    return s;
+}
+
+std::vector<std::string_view> split(std::string_view line, char delim) {
+    std::vector<std::string_view> cells;
+    if (delim == ' ') {
+        size_t i = 0;
+        while (i < line.size()) {
+            while (i < line.size() && std::isspace((unsigned char)line[i])) ++i;
+            if (i >= line.size()) break;
+            size_t j = i;
+            while (j < line.size() && !std::isspace((unsigned char)line[j])) ++j;
+            cells.push_back(line.substr(i, j - i));
+            i = j;
+        }
+        return cells;
+    }
+    size_t start = 0;
+    for (size_t i = 0; i <= line.size(); ++i) {
+        if (i == line.size() || line[i] == delim) {
+            cells.push_back(trim(line.substr(start, i - start)));
+            start = i + 1;
+        }
+    }
+    return cells;
+}
+
+enum class Num { ok, empty, not_number, not_finite };
+
+Num parse_number(std::string_view cell, double& out) {
+    cell = trim(cell);
+    if (cell.empty()) return Num::empty;
+    std::string s(cell);
+    char* end = nullptr;
+    out = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end != '\0') return Num::not_number;
+    if (!std::isfinite(out)) return Num::not_finite;
+    return Num::ok;
+}
+
+}  // namespace
+
+Status parse_table(std::string_view text, const std::string& name, Table& out) {
+    out = Table{};
+    if (text.size() >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB && (unsigned char)text[2] == 0xBF)
+        text.remove_prefix(3);  // UTF-8 byte order mark
+    // Collect the meaningful lines with their numbers.
+    std::vector<std::pair<uint32_t, std::string_view>> lines;
+    uint32_t number = 0;
+    size_t at = 0;
+    while (at <= text.size()) {
+        size_t nl = text.find('\n', at);
+        if (nl == std::string_view::npos) nl = text.size();
+        std::string_view line = text.substr(at, nl - at);
+        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+        ++number;
+        const std::string_view t = trim(line);
+        if (!t.empty() && t.front() != '#') lines.emplace_back(number, line);
+        if (nl == text.size()) break;
+        at = nl + 1;
+    }
+    if (lines.empty()) return Status::error(name + ": the file is empty (no data lines)");
+
+    // Delimiter from the first line: tab, then comma, then semicolon, else blanks.
+    const std::string_view first = lines.front().second;
+    out.delimiter = first.find('\t') != std::string_view::npos ? '\t'
+                    : first.find(',') != std::string_view::npos ? ','
+                    : first.find(';') != std::string_view::npos ? ';'
+                                                                : ' ';
+    std::vector<std::string_view> cells = split(first, out.delimiter);
+    bool header = false;
+    for (std::string_view c : cells) {
+        double v;
+        if (parse_number(c, v) == Num::not_number) header = true;
+    }
+    size_t row0 = 0;
+    if (header) {
+        for (std::string_view c : cells) out.names.emplace_back(trim(c));
+        row0 = 1;
+    }
+    const size_t ncols = cells.size();
+    if (ncols == 0) return Status::error(name + ":" + std::to_string(lines.front().first) + ": no columns");
+    if (lines.size() <= row0) return Status::error(name + ": the file has a header but no data rows");
+    out.columns.assign(ncols, {});
+    for (auto& c : out.columns) c.reserve(lines.size() - row0);
+    out.lines.reserve(lines.size() - row0);
+    auto column_label = [&](size_t c) {
+        return header ? "column " + std::to_string(c + 1) + " ('" + out.names[c] + "')" : "column " + std::to_string(c + 1);
+    };
+    for (size_t r = row0; r < lines.size(); ++r) {
+        const uint32_t line_no = lines[r].first;
+        const std::string where = name + ":" + std::to_string(line_no) + ": ";
+        cells = split(lines[r].second, out.delimiter);
+        if (cells.size() != ncols)
+            return Status::error(where + "expected " + std::to_string(ncols) + " cells, found " + std::to_string(cells.size()));
+        for (size_t c = 0; c < ncols; ++c) {
+            double v = 0;
+            switch (parse_number(cells[c], v)) {
+                case Num::ok: break;
+                case Num::empty: return Status::error(where + column_label(c) + " is empty");
+                case Num::not_number:
+                    return Status::error(where + column_label(c) + ": '" + std::string(trim(cells[c])) + "' is not a number");
+                case Num::not_finite:
+                    return Status::error(where + column_label(c) + ": '" + std::string(trim(cells[c])) +
+                                         "' is not a finite number (NaN or infinity)");
+            }
+            out.columns[c].push_back(v);
+        }
+        out.lines.push_back(line_no);
+    }
+    return {};
+}
+
+}  // namespace pneuma::baker

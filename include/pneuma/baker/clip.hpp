@@ -1,0 +1,179 @@
+// Breath clips, offline side: spirometer and respiration-belt import, curve fitting, the .pnc
+// writer, procedural clip baking, CSV export and morph-weight animation for glTF.
+// The runtime side (loading, sampling, playback) is include/pneuma/clip.h.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pneuma/baker/status.hpp"
+#include "pneuma/clip.h"
+
+namespace pneuma::baker {
+
+// ---- Delimited text ------------------------------------------------------------------
+
+// A numeric table read from CSV / TSV / semicolon / whitespace separated text.
+struct Table {
+    std::vector<std::string> names;          // header cells (empty when the file has no header)
+    std::vector<std::vector<double>> columns; // columns[c][row]
+    std::vector<uint32_t> lines;             // 1-based source line of each row
+    char delimiter = ',';                    // ',', '\t', ';' or ' ' (runs of blanks)
+    size_t rows() const { return lines.size(); }
+};
+
+// Parses `text`. Lines starting with '#' and blank lines are skipped; the first line is a header
+// when any cell is not a number. Errors name `name`, the line and the column: an empty file,
+// a ragged row, an empty or non-numeric cell, NaN or infinity.
+Status parse_table(std::string_view text, const std::string& name, Table& out);
+
+// ---- Import --------------------------------------------------------------------------
+
+enum class SignalKind { automatic, flow, volume, belt };
+enum class SignalUnit { automatic, litres_per_second, litres_per_minute, millilitres_per_second, litres, millilitres, arbitrary };
+enum class DriftMethod { automatic, none, baseline, gas_factor };
+
+struct ClipImportOptions {
+    // Columns by header name (case-insensitive) or 1-based index; empty = detect. time_column
+    // "none" means there is no time column (then sample_rate_hz is required).
+    std::string time_column;
+    std::string signal_column;   // flow, volume or (rib cage) belt
+    std::string abdomen_column;  // a second belt: the pair also gives the chest share s(t)
+    float sample_rate_hz = 0.f;  // stated rate; replaces the time column
+    float time_scale = 0.f;      // seconds per time-column unit; 0 = 1 (0.001 when the header says ms)
+    SignalKind kind = SignalKind::automatic;
+    SignalUnit unit = SignalUnit::automatic;
+    int inspiration_sign = 0;    // +1 inspiration positive, -1 negative, 0 detect
+    float lowpass_hz = 0.f;      // zero-phase low-pass cutoff; 0 = 12 Hz (spirometer) or 2 Hz (belts)
+    DriftMethod drift = DriftMethod::automatic;  // automatic: gas factor for flow, baseline otherwise
+    float btps_factor = 1.f;     // multiplies spirometer volumes (see btps_factor())
+    float belt_tidal_volume_l = 0.5f;  // belts: the mean tidal volume the signal is scaled to
+    float belt_ratio = 2.f;      // two belts: rib cage : abdomen weight after normalising each belt
+    float hysteresis = 0.15f;    // breath detection thresholds, fraction of the robust peak flow
+    float min_phase_s = 0.2f;    // shortest inspiration or expiration accepted
+    float sigh_factor = 2.f;     // a breath deeper than this x the median tidal volume is a sigh
+    bool trim_to_breaths = true; // cut to [first inhale onset, last inhale onset]: loops seamlessly
+};
+
+// One detected breath, in seconds of the imported (trimmed) clip.
+struct DetectedBreath {
+    double inhale_s = 0, exhale_s = 0, end_s = 0;  // end = next inhale onset
+    double tidal_volume_l = 0;
+    bool sigh = false;
+};
+
+// The processed recording, ready to fit: uniform samples of v (and s for two belts).
+struct ImportedRecording {
+    double rate_hz = 0;
+    std::vector<double> volume_l;  // drift-corrected, end-expiratory level ~0, trimmed
+    std::vector<double> share;     // chest share per sample (two belts only), else empty
+    std::vector<DetectedBreath> breaths;
+    std::vector<pn_clip_event> events;
+    double breath_rate_bpm = 0, tidal_volume_l = 0, rest_level_l = 0;
+    // What was detected or used, for the printed report and the metadata.
+    std::string kind, unit, unit_how, inspiration, inspiration_how, drift, columns;
+    double lowpass_hz = 0, zero_offset = 0, gas_factor = 1, btps = 1, residual_drift_l_per_min = 0;
+    double loop_mismatch_l = 0, trim_start_s = 0, trim_end_s = 0;
+    bool trimmed = false;
+    std::vector<std::string> report;  // human-readable lines: units, sign, rate, drift, ...
+};
+
+// Imports a spirometer (flow or volume) or belt recording from delimited text. `name` labels
+// errors and the metadata. Bad input (empty, non-numeric, time going backwards, NaN, absurd
+// rates outside 10 Hz..10 kHz, shorter than 10 s or two breaths) fails naming the line.
+Status import_recording(std::string_view text, const std::string& name, const ClipImportOptions& options,
+                        ImportedRecording& out);
+
+// BTPS factor from ambient temperature (deg C) and barometric pressure (mmHg):
+// (310 / (273 + T)) * (Pb - PH2O(T)) / (Pb - 47), PH2O saturated (Magnus formula).
+double btps_factor(double temperature_c, double pressure_mmhg);
+
+// ---- Curves --------------------------------------------------------------------------
+
+// A fitted, quantized uniform cubic B-spline (the PN_CURVE_BSPLINE3_I16 encoding).
+struct CurveFit {
+    pn_curve_header header{};
+    std::vector<int16_t> q;
+    double max_error = 0;  // largest |curve - sample| over the samples it was fitted to
+};
+
+// Fits samples taken at `rate_hz` (t_k = k / rate) with the fewest control points whose
+// quantized curve stays within `tolerance` of every sample (least squares, then Lawson
+// reweighting toward the minimax fit). Fails when even one knot per sample cannot meet it.
+Status fit_curve(std::span<const double> samples, double rate_hz, double tolerance, CurveFit& out);
+
+// The curve at time t, in double precision (the runtime computes the same in float).
+double evaluate_curve(const CurveFit& c, double t);
+
+// ---- Clip assets ---------------------------------------------------------------------
+
+struct RawClip {
+    pn_clip_info info{};  // counts, flags and sizes are filled by write_clip
+    CurveFit volume;
+    bool has_share = false;
+    CurveFit share;
+    std::vector<pn_clip_event> events;
+    std::string metadata_json = "{}";
+};
+
+struct ClipFitOptions {
+    double tolerance_l = 0.01;     // volume curve tolerance, litres
+    double share_tolerance = 0.01; // share curve tolerance
+    float default_share = 0.6f;    // stored chest share when there is no share curve
+};
+
+// Fits the curves of an imported recording and fills the clip header and metadata.
+Status build_clip(const ImportedRecording& rec, const std::string& source_name, const ClipFitOptions& options,
+                  RawClip& out);
+
+// Serialises a clip (format PN_CLIP_VERSION) after validating it; errors name the field.
+Status write_clip(const RawClip& clip, std::vector<uint8_t>& out);
+
+// Procedural clip: runs the runtime generator and fits the result.
+struct BreathBakeOptions {
+    pn_breath_params params{};   // from pn_breath_params_preset, then adjusted
+    float seconds = 60.f;
+    float recover_seconds = 0.f; // then this long in the rest state (exertion recovery)
+    float start_effort = -1.f;   // effort at t = 0; < 0 = the state's target
+    uint32_t seed = 1;
+    double rate_hz = 100.0;      // generator sampling rate for the fit
+    ClipFitOptions fit;
+    std::string state_name;      // for the metadata
+};
+Status bake_breath(const BreathBakeOptions& options, RawClip& out);
+
+// Samples a .pnc at `rate_hz` from 0 to its duration and writes CSV lines
+// "time_s,volume_l,chest_share" (volume in the file's convention, see pn_clip_info.v_zero).
+Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, double rate_hz, std::string& csv);
+
+// Describes a loaded clip as JSON (pneuma-bake info): curve sizes, compression against raw
+// 100 Hz float samples, detected rate, tidal volume and events.
+std::string describe_clip_json(const pn_clip& clip);
+
+// ---- glTF animation ------------------------------------------------------------------
+
+// A clip resampled into keyframes for a glTF morph-target weights channel of a baked character.
+struct MorphWeightsOptions {
+    double fps = 30.0;        // keyframes per second (plus a last key at the clip's end)
+    uint32_t k = 0;           // bases (morph targets) used, 0 = all
+    float share = -1.f;       // fixed chest share; < 0 = the clip's s(t)
+    float volume_scale = 1.f;
+    bool collapsed = false;   // two targets A(s), B(s) (pn_collapse) with weights (1, v); needs a fixed share
+};
+struct MorphWeightsAnimation {
+    std::vector<float> times;    // keyframe times, seconds
+    uint32_t target_count = 0;   // morph targets per frame
+    std::vector<float> weights;  // times.size() x target_count, the layout of a glTF weights sampler output
+    // collapsed only: targets A and B (affected_count float3 each) and their vertex indices
+    std::vector<float> target_a, target_b;
+    std::vector<uint32_t> affected;
+};
+// The weights animation of `clip` played on `baked`. The glTF file writing itself belongs to
+// the baker's glTF output (pending); this produces the sampler input and output arrays.
+Status clip_morph_weights(const pn_clip& clip, const pn_baked& baked, const MorphWeightsOptions& options,
+                          MorphWeightsAnimation& out);
+
+}  // namespace pneuma::baker
