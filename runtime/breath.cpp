@@ -276,7 +276,7 @@ pn_result pn_breath_params_preset(pn_breath_state state, pn_breath_params* out) 
     // Exertion (Blackie 1991: peak VT ~2.7 L M / 1.9 L F, rate 36 +- 9; Ti/Ttot -> 0.5).
     p.effort = 0.f;
     p.effort_rise_s = 20.f;
-    p.effort_recovery_s = 45.f;
+    p.effort_recovery_s = 60.f;
     p.max_rate_bpm = 36.f;
     p.max_tidal_volume_l = 2.2f;
     p.max_inspiration_fraction = 0.5f;
