@@ -35,18 +35,26 @@ double percentile(std::vector<double> x, double p) {
 double median(std::vector<double> x) { return percentile(std::move(x), 0.5); }
 
 // Second-order Butterworth low-pass, run forward and backward (zero phase), with odd
-// reflection padding and steady-state start so the ends do not ring.
-std::vector<double> lowpass_zero_phase(const std::vector<double>& x, double fc, double rate) {
+// reflection padding and steady-state start so the ends do not ring. The reflection is about
+// the end samples, or with `pivot_s` > 0 about the mean of the first/last pivot_s seconds
+// (for cutoffs far below the breathing rate, where an end sample is not the local level).
+std::vector<double> lowpass_zero_phase(const std::vector<double>& x, double fc, double rate, double pivot_s = 0) {
     const size_t n = x.size();
     if (n < 4 || !(fc > 0) || fc >= 0.5 * rate) return x;
     const double k = std::tan(M_PI * fc / rate), k2 = k * k, r2 = std::sqrt(2.0);
     const double norm = 1.0 / (1.0 + r2 * k + k2);
     const double b0 = k2 * norm, b1 = 2 * b0, b2 = b0, a1 = 2 * (k2 - 1) * norm, a2 = (1 - r2 * k + k2) * norm;
     const size_t pad = std::min(n - 1, std::max<size_t>(6, (size_t)(3.0 * rate / fc)));
+    double p0 = x[0], p1 = x[n - 1];
+    if (pivot_s > 0) {
+        const size_t m = std::min(n, std::max<size_t>(1, (size_t)(pivot_s * rate)));
+        p0 = std::accumulate(x.begin(), x.begin() + (ptrdiff_t)m, 0.0) / (double)m;
+        p1 = std::accumulate(x.end() - (ptrdiff_t)m, x.end(), 0.0) / (double)m;
+    }
     std::vector<double> y(n + 2 * pad);
-    for (size_t i = 0; i < pad; ++i) y[i] = 2 * x[0] - x[pad - i];
+    for (size_t i = 0; i < pad; ++i) y[i] = 2 * p0 - x[pad - i];
     for (size_t i = 0; i < n; ++i) y[pad + i] = x[i];
-    for (size_t i = 0; i < pad; ++i) y[pad + n + i] = 2 * x[n - 1] - x[n - 2 - i];
+    for (size_t i = 0; i < pad; ++i) y[pad + n + i] = 2 * p1 - x[n - 2 - i];
     auto run = [&](std::vector<double>& s) {
         double z1 = (1 - b0) * s[0], z2 = (b2 - a2) * s[0];
         for (double& v : s) {
@@ -85,7 +93,7 @@ struct Onsets {
 };
 
 Onsets detect_breaths(const std::vector<double>& v, const std::vector<double>& q, double rate, double hysteresis,
-                      double min_phase_s) {
+                      double min_phase_s, double min_depth) {
     std::vector<double> aq(q.size());
     for (size_t i = 0; i < q.size(); ++i) aq[i] = std::fabs(q[i]);
     const double thr = hysteresis * percentile(aq, 0.95);
@@ -132,23 +140,38 @@ Onsets detect_breaths(const std::vector<double>& v, const std::vector<double>& q
         }
     }
     if (o.exhale.size() < o.inhale.size() && o.inhale.size() > o.exhale.size() + 1) o.inhale.resize(o.exhale.size() + 1);
-    // Reject shallow breaths (< 15% of the median depth): merge them into the previous one.
+    // Volume hysteresis: an inspiration rise or an expiration fall smaller than `min_depth` x
+    // the median tidal volume is not a breath of its own. A small fall between two rises is a
+    // stacked inspiration (a sigh's second inhale); a small rise during an expiration is a bump.
+    // Merge the smallest offender first, until none is left.
     for (int pass = 0; pass < 100000 && o.exhale.size() >= 3; ++pass) {
-        std::vector<double> vt;
-        for (size_t j = 0; j < o.exhale.size(); ++j) vt.push_back(v[o.exhale[j]] - v[o.inhale[j]]);
-        const double med = median(vt);
-        bool changed = false;
-        for (size_t j = 1; j < o.exhale.size(); ++j) {
-            if (vt[j] >= 0.15 * med) continue;
-            // Drop inhale j and the lower of the two exhales around it.
-            const size_t keep = v[o.exhale[j]] > v[o.exhale[j - 1]] ? o.exhale[j] : o.exhale[j - 1];
-            o.inhale.erase(o.inhale.begin() + (ptrdiff_t)j);
-            o.exhale.erase(o.exhale.begin() + (ptrdiff_t)j);
-            o.exhale[j - 1] = keep;
-            changed = true;
-            break;
+        std::vector<double> rise;
+        for (size_t j = 0; j < o.exhale.size(); ++j) rise.push_back(v[o.exhale[j]] - v[o.inhale[j]]);
+        const double med = median(rise);
+        double worst = min_depth;
+        size_t at = SIZE_MAX;
+        bool is_fall = false;
+        for (size_t j = 0; j < o.exhale.size(); ++j) {
+            if (j >= 1 && rise[j] / med < worst) worst = rise[j] / med, at = j, is_fall = false;
+            if (j + 1 < o.inhale.size()) {
+                const double fall = v[o.exhale[j]] - v[o.inhale[j + 1]];
+                if (j + 1 < o.exhale.size() && fall / med < worst) worst = fall / med, at = j, is_fall = true;
+            }
         }
-        if (!changed) break;
+        if (at == SIZE_MAX) break;
+        if (is_fall) {
+            // drop exhale j and inhale j+1: breath j rises on to the higher of the two peaks
+            const size_t keep = v[o.exhale[at + 1]] > v[o.exhale[at]] ? o.exhale[at + 1] : o.exhale[at];
+            o.exhale.erase(o.exhale.begin() + (ptrdiff_t)at);
+            o.inhale.erase(o.inhale.begin() + (ptrdiff_t)at + 1);
+            o.exhale[at] = keep;
+        } else {
+            // drop inhale j and exhale j: breath j-1 keeps the higher peak and falls on
+            const size_t keep = v[o.exhale[at]] > v[o.exhale[at - 1]] ? o.exhale[at] : o.exhale[at - 1];
+            o.inhale.erase(o.inhale.begin() + (ptrdiff_t)at);
+            o.exhale.erase(o.exhale.begin() + (ptrdiff_t)at);
+            o.exhale[at - 1] = keep;
+        }
     }
     return o;
 }
@@ -228,17 +251,29 @@ bool is_time_name(const std::string& raw) {
            n.rfind("timestamp", 0) == 0 || n.rfind("t_", 0) == 0 || n.rfind("t (", 0) == 0;
 }
 
-// Inspiration sign from phase durations: inspiration is the shorter phase (Ti/Ttot ~0.4).
-int detect_sign(const std::vector<double>& q, double& frac_pos, double& frac_neg) {
-    std::vector<double> aq(q.size());
-    for (size_t i = 0; i < q.size(); ++i) aq[i] = std::fabs(q[i]);
-    const double thr = 0.1 * percentile(aq, 0.95);
-    size_t pos = 0, neg = 0;
-    for (double x : q) pos += x > thr, neg += x < -thr;
-    frac_pos = (double)pos / (double)q.size();
-    frac_neg = (double)neg / (double)q.size();
-    if (std::fabs(frac_pos - frac_neg) < 0.03) return 0;
-    return frac_pos < frac_neg ? 1 : -1;
+// Inspiration sign from the shape of the volume: breathing dwells at its end-expiratory level
+// (passive, exponential-like expiration and the pause) and passes quickly through its
+// end-inspiratory peak, so the detrended volume is skewed toward its inspiration side.
+// Returns +1 / -1, or 0 when the skewness is too small to tell (a near-sinusoid).
+int detect_sign(const std::vector<double>& v, double rate, double& skew) {
+    const size_t n = v.size(), half = std::max<size_t>(1, (size_t)(5.0 * rate));
+    // Detrend with a centred 10 s moving average (prefix sums).
+    std::vector<double> pre(n + 1, 0.0);
+    for (size_t i = 0; i < n; ++i) pre[i + 1] = pre[i] + v[i];
+    std::vector<double> d(n);
+    for (size_t i = 0; i < n; ++i) {
+        const size_t a = i > half ? i - half : 0, b = std::min(n, i + half + 1);
+        d[i] = v[i] - (pre[b] - pre[a]) / (double)(b - a);
+    }
+    double m = 0, m2 = 0, m3 = 0;
+    for (double x : d) m += x;
+    m /= (double)n;
+    for (double x : d) m2 += (x - m) * (x - m), m3 += (x - m) * (x - m) * (x - m);
+    m2 /= (double)n;
+    m3 /= (double)n;
+    skew = m2 > 0 ? m3 / std::pow(m2, 1.5) : 0.0;
+    if (std::fabs(skew) < 0.1) return 0;
+    return skew > 0 ? 1 : -1;
 }
 
 // Zero offset of a flow: the median level of the flattest 0.2 s windows (end-expiratory pauses).
@@ -459,19 +494,18 @@ Status import_recording(std::string_view text, const std::string& name, const Cl
         out.zero_offset = zero_offset(sig, rate);
         for (double& x : sig) x -= out.zero_offset;
     }
-    auto flow_of = [&](const std::vector<double>& x) { return kind == SignalKind::flow ? x : derivative(x, rate); };
     auto orient = [&](std::vector<double>& x, const std::string& what) {
-        double fp = 0, fn = 0;
+        double skew = 0;
         int sign = opt.inspiration_sign;
         std::string how = "given";
         if (sign == 0) {
-            sign = detect_sign(flow_of(x), fp, fn);
-            how = "detected: the positive phase lasts " + fmt("%.0f", 100 * fp) + "% of the time, the negative " +
-                  fmt("%.0f", 100 * fn) + "%; inspiration is the shorter";
+            sign = detect_sign(kind == SignalKind::flow ? integrate(x, rate) : x, rate, skew);
+            how = "detected: volume skewness " + fmt("%+.2f", skew) +
+                  ", the signal dwells at its end-expiratory side (pause, passive expiration)";
             if (sign == 0) {
                 sign = 1;
-                how = "ambiguous (phases " + fmt("%.0f", 100 * fp) + "% / " + fmt("%.0f", 100 * fn) +
-                      "%): assumed positive; pass --inspiration negative if wrong";
+                how = "ambiguous (volume skewness " + fmt("%+.2f", skew) +
+                      ", near-symmetric breathing): assumed positive; pass --inspiration negative if wrong";
             }
         }
         if (sign < 0)
@@ -491,7 +525,7 @@ Status import_recording(std::string_view text, const std::string& name, const Cl
     std::vector<double> rc_n, ab_n;  // normalised belts (two-belt mode)
     if (acol >= 0) {
         auto depth = [&](const std::vector<double>& x) {
-            const Onsets o = detect_breaths(x, derivative(x, rate), rate, opt.hysteresis, opt.min_phase_s);
+            const Onsets o = detect_breaths(x, derivative(x, rate), rate, opt.hysteresis, opt.min_phase_s, opt.min_depth);
             std::vector<double> vt;
             for (size_t j = 0; j < o.exhale.size(); ++j) vt.push_back(x[o.exhale[j]] - x[o.inhale[j]]);
             return vt.empty() ? 0.0 : median(vt);
@@ -514,7 +548,7 @@ Status import_recording(std::string_view text, const std::string& name, const Cl
     }
 
     // ---- breaths
-    Onsets on = detect_breaths(v, q, rate, opt.hysteresis, opt.min_phase_s);
+    Onsets on = detect_breaths(v, q, rate, opt.hysteresis, opt.min_phase_s, opt.min_depth);
     if (on.inhale.size() < 3)
         return Status::error(name + ": too short: " + std::to_string(on.inhale.size() ? on.inhale.size() - 1 : 0) +
                              " complete breaths detected in " + lines(0, n0 - 1) + "; need at least 2");
@@ -601,7 +635,8 @@ Status import_recording(std::string_view text, const std::string& name, const Cl
         }
         out.gas_factor = g;
         for (size_t i = 0; i < n; ++i) v[i] = I[i] + g * X[i];
-        const std::vector<double> slow = lowpass_zero_phase(v, 0.005, rate);
+        // Pivot about the mean of whole breaths at each end (about 20 s).
+        const std::vector<double> slow = lowpass_zero_phase(v, 0.005, rate, 20.0);
         for (size_t i = 0; i < n; ++i) v[i] -= slow[i];
         out.drift = "gas_factor";
         out.report.push_back("drift: inspired/expired gas factor " + fmt("%.4f", g) +

@@ -54,6 +54,8 @@ struct ClipImportOptions {
     float belt_ratio = 2.f;      // two belts: rib cage : abdomen weight after normalising each belt
     float hysteresis = 0.15f;    // breath detection thresholds, fraction of the robust peak flow
     float min_phase_s = 0.2f;    // shortest inspiration or expiration accepted
+    float min_depth = 0.3f;      // volume hysteresis: a rise or fall below this x the median tidal volume
+                                 // is merged (stacked inspirations, bumps), not counted as a breath
     float sigh_factor = 2.f;     // a breath deeper than this x the median tidal volume is a sigh
     bool trim_to_breaths = true; // cut to [first inhale onset, last inhale onset]: loops seamlessly
 };
