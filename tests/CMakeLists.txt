@@ -5,7 +5,7 @@ include(doctest)
 # (pneuma::baker_core), so this binary also cross-builds for AArch64 and runs under qemu.
 add_executable(pneuma_tests
   main.cpp test_container.cpp test_baked.cpp test_simd.cpp test_alloc.cpp test_malformed.cpp test_golden.cpp
-  test_clip_runtime.cpp test_clip_format.cpp test_breath.cpp test_clip_import.cpp)
+  test_clip_runtime.cpp test_clip_format.cpp test_breath.cpp test_clip_import.cpp test_clip_gltf.cpp)
 target_link_libraries(pneuma_tests PRIVATE pneuma::runtime pneuma::baker_core doctest::doctest)
 target_compile_definitions(pneuma_tests PRIVATE PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
@@ -16,10 +16,11 @@ doctest_discover_tests(pneuma_tests TEST_PREFIX "runtime: ")
 
 # Tool and baker tests.
 if(PNEUMA_BUILD_BAKER)
-  add_executable(pneuma_tool_tests main.cpp test_tool.cpp)
+  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp)
   target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker doctest::doctest)
   target_compile_definitions(pneuma_tool_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
     PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")

@@ -1,0 +1,143 @@
+// pneuma-bake clip / breath / info on clips, end to end through the command line.
+#include <doctest/doctest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "clip_support.hpp"
+
+namespace {
+struct Run {
+    int code;
+    std::string out;
+};
+Run run(const std::string& args, bool merge_stderr = true) {
+    const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
+    FILE* p = popen(cmd.c_str(), "r");
+    REQUIRE(p);
+    Run r{0, {}};
+    std::array<char, 4096> buf;
+    size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+    const int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+bool exists(const std::string& p) { return std::ifstream(p).good(); }
+}  // namespace
+
+TEST_CASE("pneuma-bake breath, clip --sample and info") {
+    const std::string pnc = "pneuma_test_run.pnc";
+    std::remove(pnc.c_str());
+    Run r = run("breath --state exertion --seconds 30 --recover 20 --seed 4 --out " + pnc);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("state exertion") != std::string::npos);
+    CHECK(exists(pnc));
+    r = run("info " + pnc);
+    CHECK(r.code == 0);
+    CHECK(r.out.find("\"kind\": \"clip\"") != std::string::npos);
+    CHECK(r.out.find("\"compression_ratio\"") != std::string::npos);
+    CHECK(r.out.find("\"breath_rate_bpm\"") != std::string::npos);
+    CHECK(r.out.find("\"tidal_volume_l\"") != std::string::npos);
+    CHECK(r.out.find("\"inhale\"") != std::string::npos);
+    CHECK(r.out.find("\"control_count\"") != std::string::npos);
+    CHECK(r.out.find("pneuma-bake breath") != std::string::npos);
+    // --sample prints CSV at the asked rate, equal to the runtime sampler.
+    r = run("clip --sample " + pnc + " --rate 100", false);
+    REQUIRE(r.code == 0);
+    std::istringstream in(r.out);
+    std::string line;
+    std::getline(in, line);
+    CHECK(line == "time_s,volume_l,chest_share");
+    pneuma::baker::AlignedBytes bytes;
+    REQUIRE(pneuma::baker::read_file(pnc, bytes));
+    pn_clip clip;
+    REQUIRE(pn_clip_load(bytes.data(), bytes.size(), &clip) == PN_OK);
+    size_t rows = 0;
+    double worst = 0;
+    while (std::getline(in, line)) {
+        double t, v, s;
+        REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf", &t, &v, &s) == 3);
+        float fv, fs;
+        pn_clip_sample(&clip, (float)t, 0, nullptr, &fv, &fs);
+        worst = std::max(worst, std::fabs(fv - v) + std::fabs(fs - s));
+        ++rows;
+    }
+    CHECK(rows == 5001);  // 50 s at 100 Hz, both ends
+    CHECK(worst < 2e-5);
+    std::remove(pnc.c_str());
+}
+
+TEST_CASE("pneuma-bake clip imports a recording and round-trips through --sample") {
+    const std::string csv = "pneuma_test_rec.csv", pnc = "pneuma_test_rec.pnc", back = "pneuma_test_back.csv";
+    {
+        std::ofstream o(csv);
+        o << "time,flow (L/min)\n";
+        for (int k = 0; k <= 6000; ++k) {  // 60 s at 100 Hz, 12 /min, VT 0.6 L, inspiration negative
+            const double t = k / 100.0, ph = std::fmod(t, 5.0) / 5.0;
+            double q = 0;
+            if (ph < 0.4) q = 0.6 * M_PI / (2 * 2.0) * std::sin(M_PI * ph / 0.4);
+            else if (ph < 0.85) {
+                const double u = (ph - 0.4) / 0.45, k5 = 5.0;
+                q = -0.6 * k5 / 2.25 * std::exp(-k5 * u) / (1 - std::exp(-k5)) * (1 - std::exp(-20 * u));
+            }
+            o << t << "," << -60.0 * q << "\n";
+        }
+    }
+    Run r = run("clip " + csv + " --out " + pnc);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("units: L/min (from the header)") != std::string::npos);
+    CHECK(r.out.find("inspiration: negative (detected") != std::string::npos);
+    CHECK(r.out.find("rate 12.00 /min") != std::string::npos);
+    CHECK(r.out.find("smaller than raw 100 Hz float") != std::string::npos);
+    r = run("info " + pnc);
+    CHECK(r.code == 0);
+    CHECK(r.out.find("\"loopable\": true") != std::string::npos);
+    CHECK(run("clip --sample " + pnc + " --rate 50 --out " + back).code == 0);
+    std::ifstream in(back);
+    std::string header;
+    std::getline(in, header);
+    CHECK(header == "time_s,volume_l,chest_share");
+    // Errors name the file and line; a failed run leaves the existing output untouched.
+    {
+        std::ofstream o(csv);
+        o << "time,flow (L/s)\n0,0.1\n0.01,0.2\n0.02,x\n";
+    }
+    std::ifstream before(pnc, std::ios::binary);
+    const std::string old((std::istreambuf_iterator<char>(before)), std::istreambuf_iterator<char>());
+    r = run("clip " + csv + " --out " + pnc);
+    CHECK(r.code == 1);
+    CHECK(r.out.find(csv + ":4: column 2 ('flow (L/s)'): 'x' is not a number") != std::string::npos);
+    std::ifstream after(pnc, std::ios::binary);
+    CHECK(std::string((std::istreambuf_iterator<char>(after)), std::istreambuf_iterator<char>()) == old);
+    CHECK(run("clip " + csv).code == 1);
+    CHECK(run("clip " + csv + " --out x.pnc --bogus 1").out.find("unknown option --bogus") != std::string::npos);
+    CHECK(run("breath --state sleepy --out x.pnc").code == 1);
+    CHECK(run("clip --sample /nonexistent.pnc").out.find("cannot open") != std::string::npos);
+    for (const std::string& f : {csv, pnc, back}) std::remove(f.c_str());
+}
+
+TEST_CASE("pneuma-bake clip on the real recording") {
+    const std::string path = pneuma_test::shared_data("respiration/bio_eventrelated_100hz.csv");
+    if (path.empty()) {
+        MESSAGE("skipped: ../shared/data/respiration/bio_eventrelated_100hz.csv is absent");
+        return;
+    }
+    const std::string pnc = "pneuma_test_real.pnc";
+    Run r = run("clip " + path + " --rate 100 --tolerance 0.01 --out " + pnc);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("signal: belt") != std::string::npos);
+    CHECK(r.out.find("inspiration: positive") != std::string::npos);
+    r = run("info " + pnc);
+    REQUIRE(r.code == 0);
+    const size_t at = r.out.find("\"curves_ratio\": ");
+    REQUIRE(at != std::string::npos);
+    const double ratio = std::atof(r.out.c_str() + at + 16);
+    MESSAGE("pneuma-bake info: curves_ratio " << ratio);
+    CHECK(ratio >= 20.0);
+    std::remove(pnc.c_str());
+}
