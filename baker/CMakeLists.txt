@@ -16,10 +16,11 @@ endif()
 # pneuma-bake tool, a thin command layer over it.
 find_package(Eigen3 3.4 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
+find_package(TinyGLTF CONFIG REQUIRED)
 
-add_library(pneuma_baker STATIC baker.cpp)
+add_library(pneuma_baker STATIC baker.cpp clip_gltf.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
-target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm)
+target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core TinyGLTF::TinyGLTF PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
 add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp)
