@@ -20,5 +20,7 @@ run() {  # name seed-dir
 }
 mkdir -p build-fuzz/seeds/pnb && cp tests/data/*.pnb build-fuzz/seeds/pnb/
 run fuzz_pnb build-fuzz/seeds/pnb
+mkdir -p build-fuzz/seeds/pnc && cp tests/data/*.pnc build-fuzz/seeds/pnc/
+run fuzz_pnc build-fuzz/seeds/pnc
 if ls build-fuzz/findings/* >/dev/null 2>&1; then echo "fuzz: findings in build-fuzz/findings"; exit 1; fi
 echo "fuzz: no findings"

@@ -257,7 +257,7 @@ TEST_CASE("crossfades are continuous and end on the new source; controls act sep
     }
     CHECK(out.v == doctest::Approx(gv).epsilon(1e-6));
     CHECK(out.s == doctest::Approx(gs).epsilon(1e-6));
-    // procedural -> clip a, and back mid-fade (the older source is dropped)
+    // procedural -> clip a
     REQUIRE(pn_breath_npc_play_clip(&npc, &a.clip, 0.f, 2.f, 1) == PN_OK);
     for (int i = 0; i < 240; ++i) {
         REQUIRE(pn_breath_npc_update(&npc, &rest, dt, &out, nullptr, 0) == PN_OK);
@@ -267,6 +267,22 @@ TEST_CASE("crossfades are continuous and end on the new source; controls act sep
     MESSAGE("largest per-frame change of v through three crossfades: " << worst_jump << " L");
     // Deep breathing peaks near 0.8 L/s: 1/60 s moves at most ~0.02 L; a cut would jump ~1 L.
     CHECK(worst_jump < 0.05);
+
+    // A switch mid-fade: the source fading out is dropped, the new fade runs from the current
+    // source and ends on the new one.
+    {
+        pn_breath_npc m;
+        pn_breath_npc_init(&m, 21);
+        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);  // procedural -> a
+        for (int i = 0; i < 60; ++i) REQUIRE(pn_breath_npc_update(&m, &rest, dt, &out, nullptr, 0) == PN_OK);
+        CHECK((m.flags & PN_NPC_FADING) != 0);
+        REQUIRE(pn_breath_npc_play_clip(&m, &b.clip, 2.f, 1.f, 1) == PN_OK);  // a -> b, mid-fade
+        CHECK(m.from_clip == &a.clip);
+        for (int i = 0; i < 90; ++i) REQUIRE(pn_breath_npc_update(&m, nullptr, dt, &out, nullptr, 0) == PN_OK);
+        CHECK((m.flags & PN_NPC_FADING) == 0);
+        pn_clip_sample(&b.clip, m.time, 1, nullptr, &vb, nullptr);
+        CHECK(out.v == doctest::Approx(vb - b.clip.info->rest_level_l).epsilon(1e-5));
+    }
 
     // Chest share control: weight 0 = source, 1 = control, between = blend.
     float src_s;

@@ -1,0 +1,64 @@
+// libFuzzer harness: the .pnc (breath clip) loader, and sampling and NPC playback on whatever
+// it accepts (forward, backward, looping, clamped, crossfading, long steps).
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+
+#include "pneuma/clip.h"
+
+namespace {
+
+void exercise(void* bytes, size_t size) {
+    pn_clip c;
+    if (pn_clip_load(bytes, size, &c) != PN_OK) return;
+    const float d = pn_clip_duration(&c);
+    pn_clip_cursor cur;
+    pn_clip_cursor_reset(&cur);
+    float v = 0, s = 0;
+    for (int i = -4; i <= 68; ++i) {
+        const float t = d * (float)i / 64.f;
+        pn_clip_sample(&c, t, 1, &cur, &v, &s);
+        pn_clip_sample(&c, -t, 0, &cur, &v, &s);
+        pn_clip_sample(&c, t, 0, nullptr, &v, nullptr);
+        if (!std::isfinite(v) || !(s >= 0.f && s <= 1.f)) std::abort();
+    }
+    pn_breath_params p;
+    pn_breath_params_preset(PN_BREATH_REST, &p);
+    pn_breath_npc npc;
+    pn_breath_npc_init(&npc, 7);
+    pn_breath_output out;
+    pn_breath_event ev[8];
+    pn_breath_npc_play_clip(&npc, &c, 0.3f * d, 0.f, 1);
+    for (int f = 0; f < 64; ++f) pn_breath_npc_update(&npc, &p, d / 50.f, &out, ev, 8);
+    pn_breath_npc_update(&npc, &p, 3.f * d, &out, ev, 8);
+    pn_breath_npc_seek(&npc, 0.1f * d);
+    pn_breath_npc_play_procedural(&npc, 0.5f);
+    pn_breath_npc_update(&npc, &p, 0.25f, &out, ev, 8);
+    pn_breath_npc_play_clip(&npc, &c, 0.f, 0.5f, 0);
+    for (int f = 0; f < 8; ++f) pn_breath_npc_update(&npc, &p, d / 4.f, &out, ev, 8);
+    uint64_t meta = 0;
+    pn_clip_metadata(&c, &meta);
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+    // The loader requires 16-byte alignment; the fuzzer's buffer has none.
+    void* bytes = std::aligned_alloc(16, (size + 16) & ~size_t(15));
+    if (!bytes) return 0;
+    if (size) std::memcpy(bytes, data, size);
+    exercise(bytes, size);
+    // Again with the checksum made right, so mutations reach the structural validation too.
+    if (size >= PN_HEADER_SIZE) {
+        pn_file_header h;
+        std::memcpy(&h, bytes, sizeof(h));
+        if (h.total_size >= PN_HEADER_SIZE && h.total_size <= size) {
+            h.checksum = pn_crc32(0, (const uint8_t*)bytes + PN_HEADER_SIZE, (size_t)(h.total_size - PN_HEADER_SIZE));
+            std::memcpy(bytes, &h, sizeof(h));
+            exercise(bytes, size);
+        }
+    }
+    std::free(bytes);
+    return 0;
+}
