@@ -331,12 +331,12 @@ TEST_CASE("one belt is scaled to a tidal volume; two belts also give the chest s
     CHECK(!import(csv({t, single}, "time,RSP"), rec, o));
 }
 
-TEST_CASE("real belt recording: rate against an independent count, fit and compression") {
-    const std::string path = shared_data("respiration/bio_eventrelated_100hz.csv");
-    if (path.empty()) {
-        MESSAGE("skipped: ../shared/data/respiration/bio_eventrelated_100hz.csv is absent");
-        return;
-    }
+namespace {
+
+// One real belt recording (NeuroKit2, 100 Hz, an RSP column): rate within 0.5 /min of an
+// independent count, the fit within 0.01 L at every sample, >= 20x compression.
+void check_real_recording(const std::string& path) {
+    CAPTURE(path);
     pb::AlignedBytes text;
     REQUIRE(pb::read_file(path, text));
     const std::string_view sv((const char*)text.data(), text.size());
@@ -350,7 +350,11 @@ TEST_CASE("real belt recording: rate against an independent count, fit and compr
     // with a dead band of a quarter of the signal's standard deviation.
     pb::Table t;
     REQUIRE(pb::parse_table(sv, path, t));
-    const std::vector<double>& x = t.columns[3];
+    size_t rsp = t.names.size();
+    for (size_t c = 0; c < t.names.size(); ++c)
+        if (t.names[c] == "RSP") rsp = c;
+    REQUIRE(rsp < t.names.size());
+    const std::vector<double>& x = t.columns[rsp];
     const size_t n = x.size();
     std::vector<double> sm(n), base(n);
     auto moving = [&](const std::vector<double>& in, size_t half, std::vector<double>& out) {
@@ -391,4 +395,21 @@ TEST_CASE("real belt recording: rate against an independent count, fit and compr
     CHECK(err <= 0.01);
     CHECK(raw / curve >= 20.0);
     CHECK(raw / (double)a.file.size() >= 20.0);
+}
+
+}  // namespace
+
+TEST_CASE("real belt recordings: rate against an independent count, fit and compression") {
+    // Every NeuroKit2 recording present (bio_eventrelated_100hz.csv, bio_resting_5min_100hz.csv).
+    int found = 0;
+    for (const char* name : {"respiration/bio_eventrelated_100hz.csv", "respiration/bio_resting_5min_100hz.csv"}) {
+        const std::string path = shared_data(name);
+        if (path.empty()) {
+            MESSAGE("skipped: ../shared/data/" << std::string(name) << " is absent");
+            continue;
+        }
+        ++found;
+        check_real_recording(path);
+    }
+    if (!found) MESSAGE("skipped: no real respiration recording in ../shared/data/respiration");
 }
