@@ -40,7 +40,10 @@ TEST_CASE("clip -> morph target weights keyframes") {
         REQUIRE(pn_weights(&asset.baked, s, v - c.clip.info->rest_level_l, w, 6) == PN_OK);
         for (int m = 0; m < 6; ++m) worst = std::max(worst, (double)std::fabs(w[m] - anim.weights[f * 6 + m]));
     }
-    CHECK(worst == 0.0);
+    // Equal up to float rounding: compilers may fuse multiply-adds differently in the cursor
+    // and cursor-free sampling paths (GCC does on AArch64: -ffp-contract=fast).
+    MESSAGE("keyframe weights vs pn_weights at the sampled (s, v): " << worst);
+    CHECK(worst <= 1e-6);
 
     // Collapsed: two targets A(s), B(s) with weights (1, v) give the same deltas as the full set.
     o.collapsed = true;
