@@ -12,3 +12,6 @@ if(PNEUMA_BUILD_VULKAN)
   target_link_libraries(pneuma_bench_vulkan PRIVATE pneuma::vulkan pneuma_vulkan_volk pneuma::baker_core benchmark::benchmark_main)
   target_compile_options(pneuma_bench_vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
 endif()
+# Breath clips: sampling per NPC per frame and the per-NPC update (clip, procedural, crossfade).
+add_executable(pneuma_bench_clip bench_clip.cpp)
+target_link_libraries(pneuma_bench_clip PRIVATE pneuma::runtime pneuma::baker_core benchmark::benchmark)
