@@ -15,10 +15,15 @@ endif()
 # pneuma-bake tool, a thin command layer over it.
 find_package(Eigen3 3.4 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+find_package(Threads REQUIRED)
 
-add_library(pneuma_baker STATIC baker.cpp)
+add_library(pneuma_baker STATIC baker.cpp
+  mesh.cpp remesh.cpp implicit_body.cpp body_template.cpp render.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
-target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm)
+target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm PkgConfig::STB)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
 add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp)

@@ -21,6 +21,17 @@ if(PNEUMA_BUILD_BAKER)
     PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
+
+  # Body template, shape space, breathing generator, corpus and renderer. One binary so the
+  # (slow, ~10 s) procedural template is built once and shared by all its cases.
+  add_executable(pneuma_body_tests main.cpp test_body_template.cpp)
+  target_link_libraries(pneuma_body_tests PRIVATE pneuma::baker doctest::doctest)
+  target_compile_definitions(pneuma_body_tests PRIVATE
+    PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+  add_dependencies(pneuma_body_tests pneuma-bake)
+  doctest_discover_tests(pneuma_body_tests TEST_PREFIX "body: ")
 endif()
 
 # Every public header compiles on its own (C headers as C and as C++).
