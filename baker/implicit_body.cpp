@@ -252,10 +252,26 @@ double ImplicitBody::head(const Vec3& p) const {
 }
 
 double ImplicitBody::value(const Vec3& p) const {
+    // Distance from p to a box bounds each group's field from below, so a group can be
+    // skipped where it cannot change the smooth union (farther than the blend radius).
+    auto box_gap = [&](const Vec3& lo, const Vec3& hi) {
+        const double dx = std::max({lo.x - p.x, 0.0, p.x - hi.x});
+        const double dy = std::max({lo.y - p.y, 0.0, p.y - hi.y});
+        const double dz = std::max({lo.z - p.z, 0.0, p.z - hi.z});
+        return std::sqrt(dx * dx + dy * dy + dz * dz);
+    };
+    const double ax = std::fabs(p.x);
     double d = torso(p);
-    d = smin(d, head(p), 0.03);
-    d = smin(d, arm(p, p.x >= 0 ? 1.0 : -1.0), 0.035);
-    d = smin(d, leg(p, p.x >= 0 ? 1.0 : -1.0), 0.06);
+    if (box_gap({-0.09, 1.40, -0.12}, {0.09, 1.76, 0.14}) < d + 0.03) d = smin(d, head(p), 0.03);
+    const Vec3 pa{ax, p.y, p.z};
+    auto gap_side = [&](const Vec3& lo, const Vec3& hi) {
+        const double dx = std::max({lo.x - pa.x, 0.0, pa.x - hi.x});
+        const double dy = std::max({lo.y - pa.y, 0.0, pa.y - hi.y});
+        const double dz = std::max({lo.z - pa.z, 0.0, pa.z - hi.z});
+        return std::sqrt(dx * dx + dy * dy + dz * dz);
+    };
+    if (gap_side({-0.02, 0.78, -0.11}, {0.76, 1.53, 0.12}) < d + 0.035) d = smin(d, arm(p, p.x >= 0 ? 1.0 : -1.0), 0.035);
+    if (gap_side({-0.01, -0.02, -0.16}, {0.20, 1.00, 0.26}) < d + 0.06) d = smin(d, leg(p, p.x >= 0 ? 1.0 : -1.0), 0.06);
     return smax(d, -p.y, 0.008);  // flat soles on y = 0
 }
 
