@@ -20,7 +20,7 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_package(Threads REQUIRED)
 
 add_library(pneuma_baker STATIC baker.cpp
-  mesh.cpp remesh.cpp implicit_body.cpp body_template.cpp render.cpp shape_space.cpp)
+  mesh.cpp remesh.cpp implicit_body.cpp body_template.cpp render.cpp shape_space.cpp breathing.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm PkgConfig::STB)

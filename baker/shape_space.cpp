@@ -15,21 +15,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "mat3.hpp"
+
 namespace pneuma::baker {
 
 namespace {
 
-struct Mat3 {
-    double m[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-    Vec3 operator*(const Vec3& v) const {
-        return {m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z, m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
-                m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z};
-    }
-    void add_outer(const Vec3& a, double s) {
-        for (int i = 0; i < 3; ++i)
-            for (int j = 0; j < 3; ++j) m[i][j] += s * a[i] * a[j];
-    }
-};
+using detail::Mat3;
 
 bool is_torso_joint(int j) { return j <= J_CHEST; }
 
