@@ -20,12 +20,13 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_package(Threads REQUIRED)
 
 add_library(pneuma_baker STATIC baker.cpp
-  mesh.cpp remesh.cpp implicit_body.cpp body_template.cpp render.cpp shape_space.cpp breathing.cpp)
+  mesh.cpp remesh.cpp implicit_body.cpp body_template.cpp render.cpp shape_space.cpp breathing.cpp
+  synth_corpus.cpp mesh_import.cpp pictures.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm PkgConfig::STB)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
-add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp)
+add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_synth.cpp tool/cmd_render.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

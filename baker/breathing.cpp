@@ -80,7 +80,7 @@ constexpr double kDriftScale[JOINT_COUNT] = {
 
 BreathingTraits sample_traits(Rng& rng, const ShapedBody& body) {
     BreathingTraits t;
-    const bool f = body.params.sex == Sex::female;
+    const bool f = body.params.sex == BodySex::female;
     const double h_cm = body.params.height_m * 100.0;
     t.age = rng.uniform(20, 60);
     // GLI static lung volumes (Hall et al., ERJ 2021), with a 8% SD individual factor.
@@ -119,7 +119,7 @@ Breather::Breather(const RiggedBody& tmpl, const ShapedBody& body, const Breathi
     const std::vector<Vec3> N = vertex_normals(P, tmpl.mesh.triangles);
     const BodyLandmarks& L = body_.landmarks;
     const double H = L.stature;
-    const bool female = body_.params.sex == Sex::female;
+    const bool female = body_.params.sex == BodySex::female;
     const double fat = std::max(0.0, body_.girth);
     // Pump handle: upper anterior chest, from below the xiphoid to the sternal notch, peaking
     // between nipple and notch (higher in women: more upper rib cage breathing).

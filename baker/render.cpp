@@ -237,6 +237,8 @@ Image render_body_views(const BodyPicture& pic) {
         if (max_mm <= 0)
             for (double x : d) max_mm = std::max(max_mm, x);
         colors = heat_colors(d, max_mm);
+    } else if (!pic.colors.empty()) {
+        colors.assign(pic.colors.begin(), pic.colors.end());
     }
     const double baseline = h - 40.0;
     ViewPlacement front{0, (margin + wf * scale / 2 - cf * scale) * ss, baseline * ss, scale * ss};

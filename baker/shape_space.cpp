@@ -77,21 +77,26 @@ constexpr double kMuscle[JOINT_COUNT] = {
 
 std::array<JointScale, JOINT_COUNT> joint_scales(const ShapeParams& s, double girth) {
     std::array<JointScale, JOINT_COUNT> js{};
-    const bool f = s.sex == Sex::female;
+    const bool f = s.sex == BodySex::female;
     const double m = std::clamp(s.muscularity, -1.0, 1.0);
     for (int j = 0; j < JOINT_COUNT; ++j) {
         const double fat = (f ? kFatFemale : kFatMale)[j];
         const double g = std::max(0.3, 1.0 + girth * fat + m * kMuscle[j]);
         js[j].gx = js[j].gz = g;
     }
-    // Android belly: men's waist grows more in depth than in width.
-    if (!f)
-        for (int j : {J_HIPS, J_SPINE, J_SPINE1, J_SPINE2}) {
-            const double taper = (j == J_SPINE || j == J_SPINE1) ? 1.0 : 0.5;
-            const double extra = std::max(0.0, girth) * 0.25 * taper * kFatMale[j];
-            js[j].gz += extra;
-            js[j].gx -= 0.5 * extra;
-        }
+    // The trunk gains more in depth than in breadth: ANSUR II slopes per BMI unit relative to
+    // the mean (hip breadth 1.3% vs buttock depth 2.4% in men, 1.6 / 2.5% in women; waist
+    // 2.25 / 3.1%, 2.5 / 3.5%; chest 1.0 / 2.2%, 1.2 / 2.5%), normalised to buttock depth.
+    constexpr double kx_m[5] = {0.54, 0.94, 0.90, 0.65, 0.42}, kz_m[5] = {1.00, 1.29, 1.22, 1.10, 0.92};
+    constexpr double kx_f[5] = {0.67, 1.04, 0.98, 0.75, 0.50}, kz_f[5] = {1.04, 1.46, 1.38, 1.25, 1.04};
+    // The template's trunk is about 10% broader than ANSUR II means at equal volume (its
+    // breadths were set for BMI 24 with a flatter trunk): narrow it here, depth takes the rest.
+    constexpr double kBreadth[5] = {0.89, 0.93, 0.92, 0.91, 0.90};
+    for (int j = J_HIPS; j <= J_CHEST; ++j) {
+        const double mus = m * kMuscle[j];
+        js[j].gx = kBreadth[j] * std::max(0.3, 1.0 + girth * (f ? kx_f : kx_m)[j] + mus);
+        js[j].gz = std::max(0.3, 1.0 + girth * (f ? kz_f : kz_m)[j] + mus);
+    }
     // Sex differences of the skeleton and soft tissue at equal stature (ANSUR II ratios).
     if (f) {
         for (int j : {J_L_CLAVICLE, J_R_CLAVICLE}) js[j].length *= 0.93;
@@ -281,7 +286,7 @@ void skin_shape(const RiggedBody& b, const TemplateFrame& t, const ShapeParams& 
         }
         out[i] = q;
     }
-    if (s.sex == Sex::female && s.bust > 0) {
+    if (s.sex == BodySex::female && s.bust > 0) {
         // Prominence 2-7 cm over the male chest (bust minus under-bust depth; sec. 5), fuller
         // with more girth.
         const double amount = (0.02 + 0.05 * std::clamp(s.bust, 0.0, 1.0)) * std::max(0.5, 1.0 + 0.8 * girth);
@@ -293,7 +298,7 @@ void skin_shape(const RiggedBody& b, const TemplateFrame& t, const ShapeParams& 
 
 }  // namespace
 
-const char* sex_name(Sex sex) { return sex == Sex::female ? "female" : "male"; }
+const char* sex_name(BodySex sex) { return sex == BodySex::female ? "female" : "male"; }
 
 double target_volume_l(const ShapeParams& p) { return p.bmi * p.height_m * p.height_m / 1.03; }
 
@@ -394,10 +399,10 @@ double Rng::normal() {
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
 }
 
-ShapeParams sample_shape(Rng& rng, Sex sex) {
+ShapeParams sample_shape(Rng& rng, BodySex sex) {
     ShapeParams p;
     p.sex = sex;
-    const bool f = sex == Sex::female;
+    const bool f = sex == BodySex::female;
     p.height_m = std::clamp(rng.normal(f ? 1.629 : 1.756, f ? 0.064 : 0.069), 1.50, 1.95);
     p.bmi = std::clamp(rng.normal(f ? 25.5 : 27.7, f ? 3.5 : 4.0), 18.0, 35.0);
     p.muscularity = std::clamp(rng.normal(0, 0.4), -1.0, 1.0);

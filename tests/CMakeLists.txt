@@ -24,7 +24,7 @@ if(PNEUMA_BUILD_BAKER)
 
   # Body template, shape space, breathing generator, corpus and renderer. One binary so the
   # (slow, ~10 s) procedural template is built once and shared by all its cases.
-  add_executable(pneuma_body_tests main.cpp test_body_template.cpp)
+  add_executable(pneuma_body_tests main.cpp test_body_template.cpp test_shape_breathing.cpp)
   target_link_libraries(pneuma_body_tests PRIVATE pneuma::baker doctest::doctest)
   target_compile_definitions(pneuma_body_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"

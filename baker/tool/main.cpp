@@ -17,6 +17,8 @@ namespace {
 
 const Command kCommands[] = {
     {"info", "print an asset's header, sections and metadata as JSON", "info FILE", &cmd_info},
+    {"synth", "write a synthetic breathing-scan corpus (progress bar)", "synth --out DIR [--subjects N ...]", &cmd_synth},
+    {"render", "PNG pictures: template, subjects, chest vs stomach inhale", "render --out DIR [--template F]", &cmd_render},
 };
 
 void usage(FILE* f) {

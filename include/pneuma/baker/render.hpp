@@ -70,6 +70,7 @@ struct BodyPicture {
     std::span<const Triangle> triangles;
     std::span<const Vec3> reference;  // empty: no heat map
     double max_mm = 0;                // heat scale; 0 = the largest distance
+    std::span<const Rgb> colors;      // per-vertex colours instead of skin (no heat map)
     int height_px = 720;
 };
 Image render_body_views(const BodyPicture& picture);

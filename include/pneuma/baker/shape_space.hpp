@@ -20,11 +20,11 @@
 
 namespace pneuma::baker {
 
-enum class Sex : uint8_t { male, female };
-const char* sex_name(Sex sex);
+enum class BodySex : uint8_t { male, female };
+const char* sex_name(BodySex sex);
 
 struct ShapeParams {
-    Sex sex = Sex::male;
+    BodySex sex = BodySex::male;
     double height_m = 1.75;   // stature, 1.50-1.95
     double bmi = 24.0;        // 18-35
     double muscularity = 0;   // -1 (slight) .. +1 (athletic)
@@ -70,6 +70,6 @@ private:
 // Draws a plausible subject of the given sex: height and BMI from ANSUR II means and SDs
 // (M 1756 +- 69 mm, BMI 27.7 +- 4.0; F 1629 +- 64 mm, BMI 25.5 +- 3.5; Gordon et al. 2014),
 // clamped to 1.50-1.95 m and BMI 18-35, proportions and muscularity as normals.
-ShapeParams sample_shape(Rng& rng, Sex sex);
+ShapeParams sample_shape(Rng& rng, BodySex sex);
 
 }  // namespace pneuma::baker
