@@ -168,12 +168,12 @@ Status rig_imported_mesh(TriMesh mesh, const TemplateImportOptions& options, con
         return Status::error(name + ": the template must be a closed 2-manifold mesh after hole closing (" + topo.summary() + ")");
     if (mesh_volume(mesh.positions, mesh.triangles) < 0)
         for (Triangle& t : mesh.triangles) std::swap(t[1], t[2]);  // inward faces: flip
-    const auto& P = mesh.positions;
-    double H = 0;
-    for (const Vec3& p : P) H = std::max(H, p.y);
     RiggedBody b;
     b.name = name;
     b.mesh = std::move(mesh);
+    const auto& P = b.mesh.positions;
+    double H = 0;
+    for (const Vec3& p : P) H = std::max(H, p.y);
     BodyLandmarks& L = b.landmarks;
     L.stature = H;
     // Crotch: the lowest midline point between the legs.
@@ -244,13 +244,19 @@ Status rig_imported_mesh(TriMesh mesh, const TemplateImportOptions& options, con
         for (const Vec3& p : P)
             if (s * p.x > 0.13 * H && p.y > 0.40 * H && p.y < 0.86 * H) arm.push_back(p);
         if (arm.size() < 20) return Status::error(name + ": no arm found on the " + (side ? "right" : "left") + " (the template must be in an A-pose, Y up, facing +Z)");
+        // Axis from the upper part only: hands are densely meshed and often turned forward,
+        // and would pull the mean and the direction towards them.
+        std::vector<Vec3> upper;
+        for (const Vec3& p : arm)
+            if (p.y > 0.62 * H) upper.push_back(p);
+        if (upper.size() < 20) upper = arm;
         Vec3 mean{0, 0, 0};
-        for (const Vec3& p : arm) mean += p;
-        mean = mean / double(arm.size());
+        for (const Vec3& p : upper) mean += p;
+        mean = mean / double(upper.size());
         Vec3 dir{s * std::sin(0.7), -std::cos(0.7), 0};  // power iteration from a 40-degree A-pose guess
         for (int it = 0; it < 30; ++it) {
             Vec3 acc{0, 0, 0};
-            for (const Vec3& p : arm) acc += (p - mean) * dot(p - mean, dir);
+            for (const Vec3& p : upper) acc += (p - mean) * dot(p - mean, dir);
             dir = normalize(acc);
         }
         if (dir.y > 0) dir = -dir;  // shoulder to hand points down
@@ -261,12 +267,29 @@ Status rig_imported_mesh(TriMesh mesh, const TemplateImportOptions& options, con
         // The shoulder joint: on the arm axis at acromion height minus a joint radius.
         const double t_sh = (0.80 * H - mean.y) / dir.y;
         Vec3 shoulder = mean + dir * t_sh;
-        shoulder.x = s * std::min(std::fabs(shoulder.x), 0.115 * H);
+        shoulder.x = s * std::min(std::fabs(shoulder.x), 0.10 * H);
         shoulder.z = mean.z;
-        const Vec3 axis = normalize(tip - shoulder);
+        // Elbow and wrist at the Winter fractions of the shoulder-to-fingertip length
+        // (upper arm 0.186, forearm 0.146, hand 0.108 of H: 42% and 75% of the way).
+        // Each joint is then moved to the centroid of the arm's cross-section through it, so a
+        // bent or forward-turned arm keeps its joints inside.
+        auto centre = [&](const Vec3& q) {
+            const Vec3 ax = normalize(tip - shoulder);
+            Vec3 c{0, 0, 0};
+            int n = 0;
+            for (const Vec3& p : arm)
+                if (std::fabs(dot(p - q, ax)) < 0.012 * H && length(p - q) < 0.08 * H) {
+                    c += p;
+                    ++n;
+                }
+            return n >= 6 ? c / double(n) : q;
+        };
+        const Vec3 elbow = centre(lerp(shoulder, tip, 0.186 / 0.44));
+        const Vec3 wrist = centre(lerp(shoulder, tip, 0.332 / 0.44));
+        shoulder.z = centre(lerp(shoulder, tip, 0.08)).z;
         J[J_L_SHOULDER + o] = shoulder;
-        J[J_L_ELBOW + o] = shoulder + axis * (0.186 * H);
-        J[J_L_WRIST + o] = shoulder + axis * (0.332 * H);
+        J[J_L_ELBOW + o] = elbow;
+        J[J_L_WRIST + o] = wrist;
         J[J_L_CLAVICLE + o] = Vec3{s * 0.012 * H, 0.818 * H, J[J_CHEST].z + 0.04 * H};
     }
     out = std::move(b);

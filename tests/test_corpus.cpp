@@ -1,0 +1,291 @@
+// The synthetic corpus on disk (manifest contract with `learn`, PLY files, ground truth,
+// determinism, crash safety), the pictures, and user templates (OBJ import).
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+
+#include "pneuma/baker/io.hpp"
+#include "pneuma/baker/mesh_import.hpp"
+#include "pneuma/baker/pictures.hpp"
+#include "pneuma/baker/shape_space.hpp"
+#include "pneuma/baker/synth_corpus.hpp"
+
+using namespace pneuma::baker;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string temp_dir(const std::string& name) {
+    const fs::path p = fs::temp_directory_path() / ("pneuma_body_test_" + std::to_string(::getpid()) + "_" + name);
+    fs::remove_all(p);
+    return p.string();
+}
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+SynthOptions small_options(uint64_t seed) {
+    SynthOptions o;
+    o.subjects = 2;
+    o.scans_per_trial = 2;
+    o.extremes = 1;
+    o.seed = seed;
+    return o;
+}
+
+}  // namespace
+
+TEST_CASE("corpus: manifest, template and scans follow the documented format; ground truth matches the meshes") {
+    const RiggedBody& t = default_template();
+    const std::string dir = temp_dir("format");
+    SynthSummary sum;
+    const Status st = write_synthetic_corpus(t, small_options(3), dir, &sum);
+    REQUIRE_MESSAGE(st.ok(), st.message());
+    CHECK(sum.scans == 2 * (3 * 2 + 2 * 1));
+    CHECK(!fs::exists(dir + ".partial"));
+    const json m = json::parse(slurp(dir + "/manifest.json"));
+    CHECK(m["template"] == "template.ply");
+    REQUIRE(m["parts"]["names"].size() == PART_COUNT);
+    CHECK(m["parts"]["names"][0] == "head");
+    REQUIRE(m["parts"]["triangle_labels"].size() == t.mesh.triangles.size());
+    REQUIRE(m["regions"].size() == t.mesh.triangles.size());
+    for (size_t f = 0; f < t.mesh.triangles.size(); ++f) {
+        REQUIRE(m["parts"]["triangle_labels"][f].get<int>() == t.face_part[f]);
+        REQUIRE(m["regions"][f].get<int>() == t.face_region[f]);
+    }
+    REQUIRE(m["anchor"].is_array());
+    CHECK(m["anchor"].size() > 20);
+    for (const auto& a : m["anchor"]) CHECK(t.mesh.positions[a.get<uint32_t>()].y < 0.005);
+    // Template PLY: positions (float) and faces.
+    TriMesh tm;
+    REQUIRE(read_ply_mesh(dir + "/template.ply", tm).ok());
+    REQUIRE(tm.positions.size() == t.mesh.positions.size());
+    REQUIRE(tm.triangles.size() == t.mesh.triangles.size());
+    CHECK(tm.triangles[123] == t.mesh.triangles[123]);
+    CHECK(std::fabs(tm.positions[77].x - t.mesh.positions[77].x) < 1e-6);
+    // Scans: one entry per file, subjects and trials as documented; ground truth per scan.
+    const json gt = json::parse(slurp(dir + "/ground_truth.json"));
+    REQUIRE(m["scans"].size() == sum.scans);
+    REQUIRE(gt["scans"].size() == sum.scans);
+    std::map<std::string, int> trials;
+    const auto regions = breathing_regions(t);
+    for (size_t k = 0; k < m["scans"].size(); ++k) {
+        const json& e = m["scans"][k];
+        const std::string trial = e["trial"];
+        ++trials[trial];
+        CHECK((e["sex"] == "male" || e["sex"] == "female"));
+        CHECK((e["subject"] == "s01" || e["subject"] == "s02"));
+        CHECK(e.size() == 4);  // file, subject, sex, trial: nothing about v or s
+        CHECK(gt["scans"][k]["file"] == e["file"]);
+        TriMesh scan;
+        REQUIRE(read_ply_mesh(dir + "/" + e["file"].get<std::string>(), scan).ok());
+        REQUIRE(scan.positions.size() == t.mesh.positions.size());
+        CHECK(scan.triangles.empty());
+        if (k == 0 || trial == "full_inhale") {
+            // The file's mesh has the ground-truth volume change (float rounding aside).
+            TriMesh first;
+            const json& g = gt["scans"][k];
+            const std::string subject = e["subject"];
+            int si = subject == "s01" ? 0 : 1;
+            ShapeParams p;
+            const json& sh = gt["subjects"][si]["shape"];
+            p.sex = sh["sex"] == "female" ? BodySex::female : BodySex::male;
+            p.height_m = sh["height_m"];
+            p.bmi = sh["bmi"];
+            p.muscularity = sh["muscularity"];
+            p.leg_length = sh["leg_length"];
+            p.arm_length = sh["arm_length"];
+            p.shoulder_width = sh["shoulder_width"];
+            p.hip_width = sh["hip_width"];
+            p.bust = sh["bust"];
+            const ShapedBody rest = make_body(t, p);
+            const double dv = (mesh_volume(scan.positions, t.mesh.triangles) - mesh_volume(rest.positions, t.mesh.triangles)) * 1000;
+            const double dc = (capped_region_volume(regions[0], scan.positions, t.mesh.triangles) -
+                               capped_region_volume(regions[0], rest.positions, t.mesh.triangles)) * 1000;
+            const double v = g["v_l"], s = g["s"];
+            INFO(e["file"].get<std::string>() << ": v " << v << " measured " << dv << ", s " << s << " measured " << dc / dv);
+            CHECK(std::fabs(dv - v) < 0.01 * std::fabs(v) + 2e-4);
+            CHECK(std::fabs(dc / dv - s) < 0.02);
+        }
+    }
+    CHECK(trials["normal"] == 4);
+    CHECK(trials["chest"] == 4);
+    CHECK(trials["stomach"] == 4);
+    CHECK(trials["full_inhale"] == 2);
+    CHECK(trials["full_exhale"] == 2);
+    // Trials differ the way they should: chest trials have high chest share, stomach trials low.
+    for (const auto& g : gt["scans"]) {
+        if (g["trial"] == "chest") CHECK(g["s"].get<double>() > 0.7);
+        if (g["trial"] == "stomach") CHECK(g["s"].get<double>() < 0.35);
+        if (g["trial"] == "full_exhale") CHECK(g["v_l"].get<double>() < -0.5);
+        if (g["trial"] == "full_inhale") CHECK(g["v_l"].get<double>() > 1.5);
+    }
+    fs::remove_all(dir);
+}
+
+TEST_CASE("corpus: the same seed gives the same bytes (any thread count); another seed differs") {
+    const RiggedBody& t = default_template();
+    const std::string a = temp_dir("det_a"), b = temp_dir("det_b"), c = temp_dir("det_c");
+    SynthOptions oa = small_options(9), ob = small_options(9), oc = small_options(10);
+    oa.threads = 1;
+    ob.threads = 2;
+    REQUIRE(write_synthetic_corpus(t, oa, a).ok());
+    REQUIRE(write_synthetic_corpus(t, ob, b).ok());
+    REQUIRE(write_synthetic_corpus(t, oc, c).ok());
+    size_t files = 0;
+    for (const auto& e : fs::recursive_directory_iterator(a)) {
+        if (!e.is_regular_file()) continue;
+        const std::string rel = fs::relative(e.path(), a).string();
+        INFO(rel);
+        CHECK(slurp(e.path().string()) == slurp(b + "/" + rel));
+        ++files;
+    }
+    CHECK(files == 3 + 16);
+    CHECK(slurp(a + "/scans/s01_normal_01.ply") != slurp(c + "/scans/s01_normal_01.ply"));
+    fs::remove_all(a);
+    fs::remove_all(b);
+    fs::remove_all(c);
+}
+
+TEST_CASE("corpus: refuses a non-empty output directory and bad options, leaving nothing behind") {
+    const RiggedBody& t = default_template();
+    const std::string dir = temp_dir("busy");
+    fs::create_directories(dir);
+    { std::ofstream(dir + "/keep.txt") << "x"; }
+    Status s = write_synthetic_corpus(t, small_options(1), dir);
+    CHECK(!s.ok());
+    CHECK(s.message().find(dir) != std::string::npos);
+    CHECK(fs::exists(dir + "/keep.txt"));
+    CHECK(!fs::exists(dir + "/manifest.json"));
+    SynthOptions bad = small_options(1);
+    bad.subjects = 0;
+    s = write_synthetic_corpus(t, bad, dir + "_x");
+    CHECK(!s.ok());
+    CHECK(s.message().find("subjects") != std::string::npos);
+    // Cancelling through the progress callback removes the partial corpus.
+    SynthOptions cancel = small_options(1);
+    cancel.progress.fn = [](void*, float f, const char*) { return f < 0.3f; };
+    s = write_synthetic_corpus(t, cancel, dir + "_c");
+    CHECK(!s.ok());
+    CHECK(!fs::exists(dir + "_c"));
+    CHECK(!fs::exists(dir + "_c.partial"));
+    fs::remove_all(dir);
+}
+
+TEST_CASE("PLY reader: binary and ASCII, errors name the file and line") {
+    const std::string dir = temp_dir("ply");
+    fs::create_directories(dir);
+    const std::vector<Vec3> p{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    const std::vector<Triangle> f{{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    REQUIRE(write_file_atomic(dir + "/t.ply", encode_ply(p, &f)).ok());
+    TriMesh m;
+    REQUIRE(read_ply_mesh(dir + "/t.ply", m).ok());
+    CHECK(m.positions.size() == 4);
+    CHECK(m.triangles == f);
+    CHECK(mesh_volume(m.positions, m.triangles) == doctest::Approx(1.0 / 6));
+    REQUIRE(write_file_atomic(dir + "/a.ply", std::string("ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\n"
+                                                           "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")).ok());
+    REQUIRE(read_ply_mesh(dir + "/a.ply", m).ok());
+    CHECK(m.triangles.size() == 1);
+    REQUIRE(write_file_atomic(dir + "/b.ply", std::string("ply\nformat binary_big_endian 1.0\nend_header\n")).ok());
+    Status s = read_ply_mesh(dir + "/b.ply", m);
+    CHECK(!s.ok());
+    CHECK(s.message().find("b.ply:2") != std::string::npos);
+    auto bytes = encode_ply(p, &f);
+    bytes.resize(bytes.size() - 5);  // truncated faces
+    REQUIRE(write_file_atomic(dir + "/c.ply", bytes).ok());
+    s = read_ply_mesh(dir + "/c.ply", m);
+    CHECK(!s.ok());
+    CHECK(s.message().find("truncated") != std::string::npos);
+    fs::remove_all(dir);
+}
+
+TEST_CASE("pictures: template, parts, regions, subjects and chest-versus-stomach heat maps as PNG") {
+    const RiggedBody& t = default_template();
+    const std::string dir = temp_dir("pics");
+    PictureOptions o;
+    o.subjects = 2;
+    o.height_px = 300;
+    std::vector<std::string> files;
+    const Status s = write_pictures(t, o, dir, &files);
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    CHECK(files.size() == 8);
+    for (const std::string& f : files) {
+        const std::string b = slurp(f);
+        REQUIRE(b.size() > 1000);
+        CHECK(b.substr(1, 3) == "PNG");
+    }
+    fs::remove_all(dir);
+}
+
+TEST_CASE("any template: MakeHuman base.obj (body group) is imported, rigged, shaped and breathes") {
+    const std::string path = std::string(PNEUMA_SHARED_DATA) + "/makehuman/3dobjs/base.obj";
+    if (!fs::exists(path)) {
+        MESSAGE("skipped: " << path << " not present (../shared/data is optional)");
+        return;
+    }
+    RiggedBody b;
+    const Status s = import_template(path, TemplateImportOptions{}, b);
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    // Body part only: vertices 0-13379 (faces 0-13377 are quads, fanned into 2 triangles each).
+    CHECK(b.mesh.positions.size() >= 13380);
+    const TopologyReport r = check_topology(b.mesh.positions.size(), b.mesh.triangles);
+    INFO(r.summary());
+    CHECK(r.closed());
+    CHECK(r.manifold());
+    CHECK(r.oriented());
+    // Decimetres detected: a 1.5-1.9 m person.
+    CHECK(b.landmarks.stature > 1.5);
+    CHECK(b.landmarks.stature < 1.9);
+    std::array<int, PART_COUNT> count{};
+    for (uint8_t p : b.face_part) ++count[p];
+    int present = 0;
+    for (int c : count) present += c > 0;
+    INFO("MakeHuman parts present: " << present << " of 19");
+    CHECK(present == PART_COUNT);
+    const auto regions = breathing_regions(b);
+    const double vc = capped_region_volume(regions[0], b.mesh.positions, b.mesh.triangles);
+    const double vs = capped_region_volume(regions[1], b.mesh.positions, b.mesh.triangles);
+    CHECK(vc / vs == doctest::Approx(1.0).epsilon(0.05));
+    ShapeParams p;
+    p.sex = BodySex::female;
+    p.height_m = 1.65;
+    p.bmi = 23;
+    const ShapedBody body = make_body(b, p);
+    CHECK(std::fabs(body.volume_l - target_volume_l(p)) < 0.05 * target_volume_l(p));
+    Rng rng(1);
+    const Breather br(b, body, sample_traits(rng, body));
+    const BreathScan scan = br.breathe({1.0, 0.6, 7, true});
+    const double dv = br.volume_l(scan.positions) - br.volume_l(body.positions);
+    const double dc = br.chest_volume_l(scan.positions) - br.chest_volume_l(body.positions);
+    CHECK(dv == doctest::Approx(1.0).epsilon(0.01));
+    CHECK(dc / dv == doctest::Approx(0.6).epsilon(0.02 / 0.6));
+}
+
+TEST_CASE("any template: OBJ errors name the file and line") {
+    const std::string dir = temp_dir("obj");
+    fs::create_directories(dir);
+    REQUIRE(write_file_atomic(dir + "/bad.obj", std::string("v 0 0 0\nv 1 0 0\nf 1 2 x\n")).ok());
+    RiggedBody b;
+    Status s = import_template(dir + "/bad.obj", TemplateImportOptions{}, b);
+    CHECK(!s.ok());
+    CHECK(s.message().find("bad.obj:3") != std::string::npos);
+    REQUIRE(write_file_atomic(dir + "/tiny.obj", std::string("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")).ok());
+    s = import_template(dir + "/tiny.obj", TemplateImportOptions{}, b);
+    CHECK(!s.ok());
+    s = import_template(dir + "/x.glb", TemplateImportOptions{}, b);
+    CHECK(!s.ok());
+    fs::remove_all(dir);
+}
