@@ -81,7 +81,7 @@ struct TemplateOptions {
 };
 
 // Builds the procedural default body template (deterministic: same options, same mesh).
-// Takes about a second.
+// Takes about 10 s of CPU (Release): callers share one through default_template().
 RiggedBody build_default_template(const TemplateOptions& options = {});
 
 // The default template, built once per process and shared (thread-safe).

@@ -4,6 +4,7 @@
 // one millimetre scale for both so they compare).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
