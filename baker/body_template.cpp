@@ -20,7 +20,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <mutex>
+
+#include "pneuma/baker/io.hpp"
 
 #include "implicit_body.hpp"
 #include "remesh.hpp"
@@ -405,10 +409,101 @@ RiggedBody build_default_template(const TemplateOptions& options) {
     return body;
 }
 
+namespace {
+
+// Template cache file: "PNTC", version, then the arrays of a RiggedBody in native
+// little-endian order. Bump kCacheVersion whenever the template or its rig changes.
+constexpr uint32_t kCacheVersion = 1;
+
+template <class T>
+void put(std::vector<uint8_t>& b, const T& v) {
+    const uint8_t* p = (const uint8_t*)&v;
+    b.insert(b.end(), p, p + sizeof(T));
+}
+template <class T>
+void put_vec(std::vector<uint8_t>& b, const std::vector<T>& v) {
+    put(b, (uint64_t)v.size());
+    const uint8_t* p = (const uint8_t*)v.data();
+    b.insert(b.end(), p, p + v.size() * sizeof(T));
+}
+struct Reader {
+    const uint8_t* p;
+    size_t n, at = 0;
+    bool ok = true;
+    template <class T>
+    void get(T& v) {
+        if (at + sizeof(T) > n) { ok = false; return; }
+        std::memcpy(&v, p + at, sizeof(T));
+        at += sizeof(T);
+    }
+    template <class T>
+    void get_vec(std::vector<T>& v) {
+        uint64_t c = 0;
+        get(c);
+        if (!ok || c > (n - at) / sizeof(T)) { ok = false; return; }
+        v.resize(c);
+        std::memcpy(v.data(), p + at, c * sizeof(T));
+        at += c * sizeof(T);
+    }
+};
+
+std::vector<uint8_t> encode_template(const RiggedBody& b) {
+    std::vector<uint8_t> out;
+    put(out, uint32_t(0x43544e50));  // "PNTC"
+    put(out, kCacheVersion);
+    put_vec(out, b.mesh.positions);
+    put_vec(out, b.mesh.triangles);
+    put(out, b.joints);
+    put(out, b.landmarks);
+    put_vec(out, b.skin.joints);
+    put_vec(out, b.skin.weights);
+    put_vec(out, b.face_part);
+    put_vec(out, b.face_region);
+    put(out, b.split_y);
+    return out;
+}
+
+bool decode_template(const AlignedBytes& bytes, RiggedBody& b) {
+    Reader r{bytes.data(), bytes.size()};
+    uint32_t magic = 0, version = 0;
+    r.get(magic);
+    r.get(version);
+    if (!r.ok || magic != 0x43544e50 || version != kCacheVersion) return false;
+    r.get_vec(b.mesh.positions);
+    r.get_vec(b.mesh.triangles);
+    r.get(b.joints);
+    r.get(b.landmarks);
+    r.get_vec(b.skin.joints);
+    r.get_vec(b.skin.weights);
+    r.get_vec(b.face_part);
+    r.get_vec(b.face_region);
+    r.get(b.split_y);
+    const size_t nv = b.mesh.positions.size(), nf = b.mesh.triangles.size();
+    if (!r.ok || r.at != bytes.size() || b.skin.joints.size() != nv || b.skin.weights.size() != nv ||
+        b.face_part.size() != nf || b.face_region.size() != nf)
+        return false;
+    for (const Triangle& t : b.mesh.triangles)
+        for (uint32_t v : t)
+            if (v >= nv) return false;
+    return true;
+}
+
+}  // namespace
+
 const RiggedBody& default_template() {
     static std::once_flag once;
     static RiggedBody body;
-    std::call_once(once, [] { body = build_default_template(); });
+    std::call_once(once, [] {
+        const char* cache = std::getenv("PNEUMA_TEMPLATE_CACHE");
+        if (cache && *cache) {
+            AlignedBytes bytes;
+            if (read_file(cache, bytes, uint64_t(64) << 20).ok() && decode_template(bytes, body)) return;
+            body = build_default_template();
+            write_file_atomic(cache, encode_template(body));  // best effort: a failed write only costs time
+            return;
+        }
+        body = build_default_template();
+    });
     return body;
 }
 

@@ -32,7 +32,15 @@ if(PNEUMA_BUILD_BAKER)
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
     PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
   add_dependencies(pneuma_body_tests pneuma-bake)
-  doctest_discover_tests(pneuma_body_tests TEST_PREFIX "body: ")
+  # The template is cached on disk for the test processes (CTest runs each case in its own
+  # process): a setup test builds it once, every relink of the test binary clears it.
+  set(_template_cache ${CMAKE_CURRENT_BINARY_DIR}/body_template.cache)
+  add_custom_command(TARGET pneuma_body_tests POST_BUILD COMMAND ${CMAKE_COMMAND} -E rm -f ${_template_cache})
+  add_test(NAME "body: build the template cache" COMMAND pneuma_body_tests "-tc=default template is a closed*")
+  set_tests_properties("body: build the template cache" PROPERTIES
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_SETUP body_template)
+  doctest_discover_tests(pneuma_body_tests TEST_PREFIX "body: " PROPERTIES
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_REQUIRED body_template)
 endif()
 
 # Every public header compiles on its own (C headers as C and as C++).

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "pneuma/baker/io.hpp"
@@ -47,7 +48,7 @@ SynthOptions small_options(uint64_t seed) {
 
 }  // namespace
 
-TEST_CASE("corpus: manifest, template and scans follow the documented format; ground truth matches the meshes") {
+TEST_CASE("corpus: manifest, template and scans follow the documented format, ground truth matches the meshes") {
     const RiggedBody& t = default_template();
     const std::string dir = temp_dir("format");
     SynthSummary sum;
@@ -135,7 +136,7 @@ TEST_CASE("corpus: manifest, template and scans follow the documented format; gr
     fs::remove_all(dir);
 }
 
-TEST_CASE("corpus: the same seed gives the same bytes (any thread count); another seed differs") {
+TEST_CASE("corpus: the same seed gives the same bytes with any thread count, another seed differs") {
     const RiggedBody& t = default_template();
     const std::string a = temp_dir("det_a"), b = temp_dir("det_b"), c = temp_dir("det_c");
     SynthOptions oa = small_options(9), ob = small_options(9), oc = small_options(10);
@@ -288,4 +289,26 @@ TEST_CASE("any template: OBJ errors name the file and line") {
     s = import_template(dir + "/x.glb", TemplateImportOptions{}, b);
     CHECK(!s.ok());
     fs::remove_all(dir);
+}
+
+TEST_CASE("pneuma-bake synth: progress bar on stderr, corpus on disk, clear errors") {
+    const std::string dir = temp_dir("cli");
+    const std::string exe = PNEUMA_BAKE_EXE;
+    const std::string err = dir + ".stderr";
+    const std::string cmd = exe + " synth --subjects 2 --scans-per-trial 1 --extremes 1 --seed 4 --out " + dir + " 2> " + err;
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    const std::string bar = slurp(err);
+    CHECK(bar.find("100%") != std::string::npos);
+    CHECK(bar.find("[###") != std::string::npos);
+    CHECK(fs::exists(dir + "/manifest.json"));
+    CHECK(json::parse(slurp(dir + "/manifest.json"))["scans"].size() == 2 * 5);
+    // The same output directory again: refused with its name, exit code 1.
+    const std::string again = exe + " synth --subjects 1 --out " + dir + " --quiet 2> " + err;
+    CHECK(WEXITSTATUS(std::system(again.c_str())) == 1);
+    CHECK(slurp(err).find(dir) != std::string::npos);
+    const std::string bad = exe + " synth --subjects zero --out " + dir + "_b 2> " + err;
+    CHECK(WEXITSTATUS(std::system(bad.c_str())) == 1);
+    CHECK(slurp(err).find("--subjects") != std::string::npos);
+    fs::remove_all(dir);
+    fs::remove(err);
 }

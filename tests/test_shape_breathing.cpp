@@ -174,7 +174,7 @@ TEST_CASE("breathing: mesh volume change equals v within 1% and chest share equa
     }
 }
 
-TEST_CASE("breathing: chest breathing lifts the sternum up and forward and the lower ribs out; belly breathing pushes the belly forward and out") {
+TEST_CASE("breathing: chest breathing lifts the sternum up and forward and the lower ribs out, belly breathing pushes the belly forward and out") {
     const RiggedBody& t = default_template();
     const ShapedBody b = make_body(t, ShapeParams{});
     Rng rng(3);

@@ -84,7 +84,10 @@ struct TemplateOptions {
 // Takes about 10 s of CPU (Release): callers share one through default_template().
 RiggedBody build_default_template(const TemplateOptions& options = {});
 
-// The default template, built once per process and shared (thread-safe).
+// The default template, built once per process and shared (thread-safe). When the
+// environment variable PNEUMA_TEMPLATE_CACHE names a file, the template is read from it if
+// it holds a valid cache of this version, and otherwise built and written there (the tests
+// and repeated pneuma-bake runs use this to skip the ~10 s build).
 const RiggedBody& default_template();
 
 // Derives parts, breathing regions, split height and skin weights of `body` from its mesh and
