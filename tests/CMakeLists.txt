@@ -24,6 +24,26 @@ if(PNEUMA_BUILD_BAKER)
     PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
+
+  # Body template, shape space, breathing generator, corpus and renderer. One binary so the
+  # (slow, ~10 s) procedural template is built once and shared by all its cases.
+  find_package(nlohmann_json 3.11 CONFIG REQUIRED)
+  add_executable(pneuma_body_tests main.cpp test_body_template.cpp test_shape_breathing.cpp test_corpus.cpp)
+  target_link_libraries(pneuma_body_tests PRIVATE pneuma::baker nlohmann_json::nlohmann_json doctest::doctest)
+  target_compile_definitions(pneuma_body_tests PRIVATE
+    PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+  add_dependencies(pneuma_body_tests pneuma-bake)
+  # The template is cached on disk for the test processes (CTest runs each case in its own
+  # process): a setup test builds it once, every relink of the test binary clears it.
+  set(_template_cache ${CMAKE_CURRENT_BINARY_DIR}/body_template.cache)
+  add_custom_command(TARGET pneuma_body_tests POST_BUILD COMMAND ${CMAKE_COMMAND} -E rm -f ${_template_cache})
+  add_test(NAME "body: build the template cache" COMMAND pneuma_body_tests "-tc=default template is a closed*")
+  set_tests_properties("body: build the template cache" PROPERTIES
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_SETUP body_template)
+  doctest_discover_tests(pneuma_body_tests TEST_PREFIX "body: " PROPERTIES
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_REQUIRED body_template)
 endif()
 
 # Every public header compiles on its own (C headers as C and as C++).

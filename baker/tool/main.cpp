@@ -19,6 +19,8 @@ const Command kCommands[] = {
     {"info", "print an asset's header, sections and metadata as JSON", "info FILE", &cmd_info},
     {"clip", "import a spirometer/belt recording into a breath clip (--sample: clip to CSV)", "clip IN.csv --out OUT.pnc", &cmd_clip},
     {"breath", "bake procedural breathing into a breath clip", "breath --state S --out OUT.pnc", &cmd_breath},
+    {"synth", "write a synthetic breathing-scan corpus (progress bar)", "synth --out DIR [--subjects N ...]", &cmd_synth},
+    {"render", "PNG pictures: template, subjects, chest vs stomach inhale", "render --out DIR [--template F]", &cmd_render},
 };
 
 void usage(FILE* f) {
