@@ -4,6 +4,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "pneuma/baker/model_file.hpp"
 #include "pneuma/pneuma.h"
 
 namespace pneuma::baker {
@@ -88,7 +89,15 @@ Status describe_asset(std::span<const uint8_t> bytes, const std::string& name, s
         j["kind"] = "baked";
         j["container"] = container_json(b.container);
         j["baked"] = baked_json(b);
-    } else if (magic == PN_MAGIC_MODEL || magic == PN_MAGIC_CLIP) {
+    } else if (magic == PN_MAGIC_MODEL) {
+        LearnedModel model;
+        if (Status s = read_model(bytes, name, model); !s) return s;
+        pn_container c;
+        pn_container_open(bytes.data(), bytes.size(), magic, PN_MODEL_VERSION, &c);
+        j["kind"] = "model";
+        j["container"] = container_json(c);
+        j["model"] = nlohmann::json::parse(describe_model_json(model));
+    } else if (magic == PN_MAGIC_CLIP) {
         // Container-level view; the model and clip readers add their own details.
         pn_container c;
         const pn_result r = pn_container_open(bytes.data(), bytes.size(), magic, 0xFFFFFFFFu, &c);

@@ -17,6 +17,8 @@ namespace {
 
 const Command kCommands[] = {
     {"info", "print an asset's header, sections and metadata as JSON", "info FILE", &cmd_info},
+    {"learn", "learn the breathing model from registered scans", "learn CORPUS --out model.pnml", &cmd_learn},
+    {"reconstruct", "BreathSCAPE mesh for (s, v, gender) from a model", "reconstruct --model M --s S --v V --out mesh.obj", &cmd_reconstruct},
 };
 
 void usage(FILE* f) {

@@ -127,6 +127,84 @@ typedef struct pn_pose_header {
        in the joint's local frame) = coef[g][j][0] + v * coef[g][j][1] */
 } pn_pose_header;
 
+
+/* ---- Learned model (.pnml), written and read by the baker (pneuma::baker::write_model /
+ * read_model); the runtime never reads it. docs/format.md, section "Learned model". ---- */
+#define PN_MODEL_VERSION 1u
+
+#define PN_SECTION_MODEL_INFO PN_FOURCC('M', 'I', 'N', 'F')  /* pn_model_info */
+#define PN_SECTION_TEMPLATE_VERTICES PN_FOURCC('T', 'V', 'R', 'T') /* float[vertex_count][3] */
+#define PN_SECTION_TEMPLATE_TRIANGLES PN_FOURCC('T', 'T', 'R', 'I') /* uint32[triangle_count][3] */
+#define PN_SECTION_TEMPLATE_LABELS PN_FOURCC('T', 'L', 'A', 'B') /* uint8 part[F], uint8 region[F] */
+#define PN_SECTION_PART_NAMES PN_FOURCC('P', 'A', 'R', 'T') /* part_count x pn_pose_joint */
+#define PN_SECTION_ANCHOR PN_FOURCC('A', 'N', 'C', 'H')      /* uint32[anchor_count] vertex indices */
+#define PN_SECTION_SHAPE_BASES PN_FOURCC('G', 'B', 'A', 'S') /* float[M][F][9]: G_m, 3x3 row-major per triangle */
+#define PN_SECTION_SHAPE_STATS PN_FOURCC('G', 'S', 'T', 'A') /* M x pn_model_component */
+#define PN_SECTION_TYPE_BINS PN_FOURCC('T', 'B', 'I', 'N')   /* bin_count x pn_model_type_bin */
+#define PN_SECTION_MEAN_SHAPE PN_FOURCC('M', 'S', 'H', 'P')  /* float[2][F][9]: mean intrinsic shape D per gender */
+#define PN_SECTION_MEAN_POSE PN_FOURCC('M', 'P', 'O', 'S')   /* float[2][part_count][3]: mean pose a per gender */
+#define PN_SECTION_POSE_COMPONENTS PN_FOURCC('P', 'C', 'M', 'P') /* N x pn_model_pose_component */
+#define PN_SECTION_POSE_VECTORS PN_FOURCC('P', 'V', 'E', 'C') /* float[N][part_count][3]: P_n */
+#define PN_SECTION_POSE_REGRESSION PN_FOURCC('P', 'R', 'E', 'G') /* float[2][2][N]: L_g (gender, [1, v], n) */
+/* PN_SECTION_WEIGHTS, PN_SECTION_POSE and PN_SECTION_META are shared with the .pnb layout. */
+
+#define PN_MODEL_MAX_VERTICES (1u << 24)
+#define PN_MODEL_MAX_TRIANGLES (1u << 25)
+#define PN_MODEL_MAX_PARTS 255u
+#define PN_MODEL_MAX_BASES 1024u
+
+#define PN_REGION_NONE 0u
+#define PN_REGION_CHEST 1u
+#define PN_REGION_STOMACH 2u
+
+#define PN_MODEL_HAS_MALE 1u   /* pn_model_info.flags: male subjects in the training set */
+#define PN_MODEL_HAS_FEMALE 2u /* female subjects in the training set */
+
+typedef struct pn_model_info {
+    uint32_t vertex_count;         /* template vertices, 3..PN_MODEL_MAX_VERTICES */
+    uint32_t triangle_count;       /* F, 1..PN_MODEL_MAX_TRIANGLES */
+    uint32_t part_count;           /* P rigid parts (19 in the paper), 1..PN_MODEL_MAX_PARTS */
+    uint32_t basis_count;          /* M breathing components, 1..PN_MODEL_MAX_BASES */
+    uint32_t pose_component_count; /* N pose components, 0..3P */
+    uint32_t anchor_count;         /* vertices the Poisson solve holds in place, 1..vertex_count */
+    uint32_t bin_count;            /* breathing-type bins (10 in the paper), 1..1024 */
+    uint32_t subject_count;        /* training subjects */
+    uint32_t scan_count;           /* training scans */
+    uint32_t trial_count;          /* training trials with a usable linear model */
+    uint32_t flags;                /* PN_MODEL_HAS_* */
+    float beta;                    /* eq. 5 smoothness weight, relative to the mean squared template edge */
+    float variance_explained;      /* share of breathing variance in the M components, [0, 1] */
+    float rest_volume_l[2];        /* mean training volume per gender, litres (0 when absent) */
+    uint32_t reserved;
+} pn_model_info; /* 64 bytes */
+
+typedef struct pn_model_component {
+    float sigma;              /* standard deviation of the coefficient b_m over the training scans */
+    float variance_explained; /* share of the total breathing variance, [0, 1] */
+    float volume_correlation; /* Pearson correlation of b_m with v over the training scans */
+    float reserved;
+} pn_model_component; /* 16 bytes */
+
+#define PN_BIN_DATA 0u         /* knot from this bin's trials */
+#define PN_BIN_SPARSE 1u       /* from fewer trials than the learner's minimum; flagged in the report */
+#define PN_BIN_INTERPOLATED 2u /* no trials: knot interpolated linearly from the neighbouring bins */
+#define PN_BIN_OUTSIDE 3u      /* no trials and outside the populated range: not in the table */
+
+typedef struct pn_model_type_bin {
+    uint32_t trial_count; /* trials whose breathing type falls in [s_lo, s_hi) */
+    uint32_t state;       /* PN_BIN_* */
+    float s_lo, s_hi;     /* bin bounds */
+    float s_mean;         /* mean type of its trials (bin centre when empty) */
+    float reserved[3];
+} pn_model_type_bin; /* 32 bytes */
+
+typedef struct pn_model_pose_component {
+    float variance;           /* eigenvalue of the residual-pose covariance, rad^2 */
+    float volume_correlation; /* Pearson correlation of p_n with v */
+    uint32_t kept;            /* 1 when used by E(g, v) (|correlation| >= the learner's threshold) */
+    float reserved;
+} pn_model_pose_component; /* 16 bytes */
+
 #ifdef __cplusplus
 }
 #endif

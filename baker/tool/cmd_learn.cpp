@@ -1,0 +1,88 @@
+// pneuma-bake learn CORPUS --out model.pnml: the paper's learning pipeline over a corpus directory.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+#include "commands.hpp"
+#include "pneuma/baker/corpus.hpp"
+#include "pneuma/baker/io.hpp"
+#include "pneuma/baker/learn.hpp"
+#include "pneuma/baker/training_report.hpp"
+
+namespace pneuma::tool {
+namespace {
+
+struct Bar {
+    int last = -1;
+    std::string stage;
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+};
+
+bool draw(void* user, float f, const char* stage) {
+    Bar& b = *(Bar*)user;
+    const int pct = (int)(f * 100.f + 0.5f);
+    if (pct == b.last && b.stage == stage) return true;
+    b.last = pct;
+    b.stage = stage;
+    const int width = 30, fill = pct * width / 100;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - b.t0).count();
+    std::fprintf(stderr, "\r[%.*s%*s] %3d%%  %6.1f s  %-32s", fill, "##############################", width - fill, "", pct, s, stage);
+    if (pct >= 100) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+    return true;
+}
+
+bool parse_number(const std::string& s, double& out) {
+    char* end = nullptr;
+    out = std::strtod(s.c_str(), &end);
+    return end && *end == 0 && !s.empty();
+}
+
+}  // namespace
+
+int cmd_learn(const Args& args) {
+    const char* usage =
+        "usage: pneuma-bake learn CORPUS --out model.pnml [--report DIR] [--components M] [--beta B]\n"
+        "                         [--pose-components N] [--bins K] [--threads T] [--quiet]";
+    std::string corpus, out, report_dir;
+    baker::LearnOptions opt;
+    bool quiet = false;
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        auto value = [&](double& v) {
+            if (i + 1 >= args.size() || !parse_number(args[i + 1], v)) return false;
+            ++i;
+            return true;
+        };
+        double v = 0;
+        if (a == "--out" && i + 1 < args.size()) out = args[++i];
+        else if (a == "--report" && i + 1 < args.size()) report_dir = args[++i];
+        else if (a == "--components" && value(v) && v >= 1 && v <= 1024) opt.components = (uint32_t)v;
+        else if (a == "--beta" && value(v) && v > 0) opt.beta = (float)v;
+        else if (a == "--pose-components" && value(v) && v >= 0 && v <= 765) opt.pose_components = (uint32_t)v;
+        else if (a == "--bins" && value(v) && v >= 1 && v <= 1024) opt.type_bins = (uint32_t)v;
+        else if (a == "--threads" && value(v) && v >= 1 && v <= 64) opt.threads = (uint32_t)v;
+        else if (a == "--quiet") quiet = true;
+        else if (a.rfind("--", 0) != 0 && corpus.empty()) corpus = a;
+        else return fail("learn: bad or incomplete argument '" + a + "'\n" + usage);
+    }
+    if (corpus.empty() || out.empty()) return fail(std::string("learn: CORPUS and --out are required\n") + usage);
+    if (report_dir.empty()) report_dir = out + ".report";
+    std::unique_ptr<baker::ScanSource> source;
+    if (baker::Status s = baker::open_corpus(corpus, source); !s) return fail(s.message());
+    Bar bar;
+    baker::Progress progress;
+    if (!quiet) progress = {&draw, &bar};
+    baker::LearnedModel model;
+    baker::LearnReport report;
+    if (baker::Status s = baker::learn_model(*source, opt, progress, model, &report); !s) return fail(s.message());
+    std::vector<uint8_t> bytes;
+    if (baker::Status s = baker::write_model(model, bytes); !s) return fail(s.message());
+    if (baker::Status s = baker::write_file_atomic(out, std::span<const uint8_t>(bytes.data(), bytes.size())); !s) return fail(s.message());
+    if (baker::Status s = baker::write_training_report(report, model, report_dir); !s) return fail(s.message());
+    if (!quiet) std::fprintf(stdout, "%s\nwrote %s (%zu bytes) and the report in %s/\n", baker::training_summary(report, model).c_str(), out.c_str(), bytes.size(), report_dir.c_str());
+    return 0;
+}
+
+}  // namespace pneuma::tool

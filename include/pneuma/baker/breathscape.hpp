@@ -1,0 +1,65 @@
+// BreathSCAPE forward (paper eq. 4): vertices from intrinsic shape, pose, breathing type s,
+// volume v and gender g, by one sparse Poisson solve. The reference every faster path
+// (baked bases, SIMD, GPU) is tested against.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "pneuma/baker/model_file.hpp"
+#include "pneuma/baker/status.hpp"
+#include "pneuma/baker/template_mesh.hpp"
+
+namespace pneuma::baker {
+
+// The Poisson step of SCAPE for one topology: given a 3x3 matrix per triangle, finds the
+// vertices whose three edges best match the matrices applied to the template's edges (least
+// squares, uniform weights). The normal matrix is a graph Laplacian; it is factored once here.
+// Anchoring: the Laplacian fixes positions only up to a translation; the solution is
+// translated so that the centroid of mesh.anchor (the feet) stays at the template's anchor
+// centroid. Breathing therefore never translates the feet. Thread-safe after init.
+class PoissonSolver {
+public:
+    PoissonSolver();
+    ~PoissonSolver();
+    PoissonSolver(const PoissonSolver&) = delete;
+    PoissonSolver& operator=(const PoissonSolver&) = delete;
+
+    Status init(const TemplateMesh& mesh);  // mesh.anchor must be resolved (resolve_anchor)
+    // gradients: triangle_count x 9 (row-major 3x3 per triangle). out: vertex_count x 3.
+    void solve(const double* gradients, double* out) const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// Controls of eq. 4.
+struct BreathParams {
+    double s = 0.5;        // breathing type (chest share), clamped to the model's range
+    double v = 0.0;        // volume change, litres, clamped to the model's range
+    double gender = 0.0;   // 0 male .. 1 female (blends the means and the pose models)
+    double pose_intensity = 1.0;  // scales E(g, v); 0 = no breathing pose
+    const float* intrinsic_shape = nullptr;  // triangle_count x 9; null: the model's mean for the gender
+    const float* pose = nullptr;             // part_count x 3 static pose a; null: the model's mean
+};
+
+// Eq. 4 for a loaded model, with the Poisson system factored once.
+class BreathScape {
+public:
+    Status init(const LearnedModel& model);
+    // Vertices (vertex_count x 3) of R(a + E(g, v)) (D + sum_m w_m(s, v) G_m) applied to the template.
+    void reconstruct(const BreathParams& params, std::vector<double>& vertices) const;
+    // The per-triangle matrices that reconstruct() hands the Poisson solve.
+    void gradients(const BreathParams& params, std::vector<double>& gradients) const;
+    const PoissonSolver& solver() const { return solver_; }
+
+private:
+    const LearnedModel* model_ = nullptr;
+    PoissonSolver solver_;
+};
+
+// Rotation matrix (row-major 3x3) of an axis-angle vector (Rodrigues).
+void axis_angle_to_matrix(const double r[3], double R[9]);
+
+}  // namespace pneuma::baker
