@@ -1,4 +1,5 @@
 // pneuma-bake reconstruct: the BreathSCAPE reference mesh (eq. 4) for given controls.
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
