@@ -302,14 +302,6 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
         rep.trials.resize(T);
         std::vector<double> grad(F * 9), x0(V * 3), x1(V * 3);
         std::vector<float> x0f(V * 3), x1f(V * 3);
-        std::vector<std::vector<double>> subject_mesh(J);  // Poisson(D_j), pose-normalized
-        auto rest_mesh = [&](uint32_t j) -> const std::vector<double>& {
-            if (subject_mesh[j].empty()) {
-                subject_mesh[j].resize(V * 3);
-                poisson.solve(D[j].data(), subject_mesh[j].data());
-            }
-            return subject_mesh[j];
-        };
         for (size_t t = 0; t < T; ++t) {
             TrialReport& tr = rep.trials[t];
             const uint32_t j = trial_keys[t].first;
@@ -351,23 +343,54 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
                 }
                 tr.r2_first = ss > 0 ? (float)(1 - sr / ss) : 0.f;
             }
-            // Predicted shape at the trial's maximum inhale, against the subject's mean shape,
-            // both pose-normalized (no part rotation) through the same Poisson solve.
-            for (size_t r = 0; r < R; ++r) {
-                double d = D[j][r];
-                for (uint32_t m = 0; m < M; ++m) d += (tr.w[m] + double(tr.w[M + m]) * tr.v_max) * G(r, m);
-                grad[r] = d;
+            // Section 6.2: the trial's predicted shapes at its maximum inhale and at its maximum
+            // exhale, each with the trial's own breathing pose (a line in v per pose coordinate,
+            // like eq. 7), through the same Poisson solve; the type is the chest share of the
+            // torso's volume change between the two. The pose matters: a front-weighted bulge
+            // tilts the rigid fit of its part, and a pose-normalized reconstruction would carry
+            // that tilt as a counter-rotation into the neighbouring region's volume.
+            std::vector<double> pose_line(P * 6, 0.0);
+            {
+                std::vector<double> pc(tr.scans);
+                for (size_t q = 0; q < P * 3; ++q) {
+                    for (size_t k = 0; k < tr.scans; ++k) pc[k] = pose[size_t(trial_scans[t][k]) * P * 3 + q];
+                    double c0 = 0, c1 = 0;
+                    if (!fit_line(tv, pc.data(), 1, c0, c1)) c0 = pc[0], c1 = 0;
+                    pose_line[q * 2] = c0;
+                    pose_line[q * 2 + 1] = c1;
+                }
             }
-            poisson.solve(grad.data(), x1.data());
-            const std::vector<double>& xr = rest_mesh(j);
+            auto predict = [&](double vq, std::vector<double>& out) {
+                std::vector<double> Rm(P * 9);
+                for (size_t l = 0; l < P; ++l) {
+                    double r[3];
+                    for (int c = 0; c < 3; ++c) r[c] = pose_line[(l * 3 + c) * 2] + vq * pose_line[(l * 3 + c) * 2 + 1];
+                    axis_angle_to_matrix(r, &Rm[l * 9]);
+                }
+                for (size_t f = 0; f < F; ++f) {
+                    double S[9];
+                    for (int k = 0; k < 9; ++k) {
+                        const size_t r = f * 9 + k;
+                        double d = D[j][r];
+                        for (uint32_t m = 0; m < M; ++m) d += (tr.w[m] + double(tr.w[M + m]) * vq) * G(r, m);
+                        S[k] = d;
+                    }
+                    const double* Rl = &Rm[mesh.part[f] * 9];
+                    for (int a = 0; a < 3; ++a)
+                        for (int b = 0; b < 3; ++b) grad[f * 9 + a * 3 + b] = Rl[a * 3] * S[b] + Rl[a * 3 + 1] * S[3 + b] + Rl[a * 3 + 2] * S[6 + b];
+                }
+                poisson.solve(grad.data(), out.data());
+            };
+            predict(tr.v_min, x0);
+            predict(tr.v_max, x1);
             double center[3] = {0, 0, 0};
             size_t nc = 0;
             for (size_t f = 0; f < F; ++f)
                 if (mesh.region[f] != PN_REGION_NONE)
                     for (int k = 0; k < 3; ++k, ++nc)
-                        for (int c = 0; c < 3; ++c) center[c] += xr[mesh.triangles[f * 3 + k] * 3 + c];
+                        for (int c = 0; c < 3; ++c) center[c] += x0[mesh.triangles[f * 3 + k] * 3 + c];
             for (double& c : center) c /= (double)nc;
-            for (size_t i = 0; i < V * 3; ++i) x0f[i] = (float)xr[i], x1f[i] = (float)x1[i];
+            for (size_t i = 0; i < V * 3; ++i) x0f[i] = (float)x0[i], x1f[i] = (float)x1[i];
             const double dc = region_volume_l(mesh, x1f.data(), PN_REGION_CHEST, center) - region_volume_l(mesh, x0f.data(), PN_REGION_CHEST, center);
             const double ds = region_volume_l(mesh, x1f.data(), PN_REGION_STOMACH, center) - region_volume_l(mesh, x0f.data(), PN_REGION_STOMACH, center);
             tr.chest_dv_l = (float)dc;

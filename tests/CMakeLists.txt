@@ -21,6 +21,20 @@ if(PNEUMA_BUILD_BAKER)
     PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
+
+  # Learning (issue 4) over a test-only synthetic corpus fixture (corpus_fixture.*), and the
+  # fixture as a command for scripts/learn-scale.sh (paper-scale timing).
+  find_package(Eigen3 3.4 CONFIG REQUIRED)
+  find_package(nlohmann_json 3.11 CONFIG REQUIRED)
+  add_library(pneuma_corpus_fixture STATIC corpus_fixture.cpp)
+  target_link_libraries(pneuma_corpus_fixture PUBLIC pneuma::baker Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
+  add_executable(pneuma_learn_tests main.cpp test_learn.cpp test_learn_tool.cpp)
+  target_link_libraries(pneuma_learn_tests PRIVATE pneuma_corpus_fixture doctest::doctest)
+  target_compile_definitions(pneuma_learn_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+  add_dependencies(pneuma_learn_tests pneuma-bake)
+  doctest_discover_tests(pneuma_learn_tests TEST_PREFIX "learn: ")
+  add_executable(pneuma_make_corpus make_corpus.cpp)
+  target_link_libraries(pneuma_make_corpus PRIVATE pneuma_corpus_fixture)
 endif()
 
 # Every public header compiles on its own (C headers as C and as C++).
