@@ -100,7 +100,7 @@ std::string training_summary(const LearnReport& r, const LearnedModel& m) {
     for (size_t k = 0; k < m.components.size() && k < 20; ++k) o += " " + fmt("%.1f", 100.0 * m.components[k].variance_explained);
     o += "\n  correlation with volume:";
     for (size_t k = 0; k < m.components.size() && k < 8; ++k) o += " " + fmt("%+.2f", m.components[k].volume_correlation);
-    o += "\n\ntrials (breathing type s = chest share at the predicted maximum inhale):\n";
+    o += "\n\ntrials (breathing type s = chest share of the predicted volume change, maximum exhale to maximum inhale):\n";
     o += "  subject        sex     trial        scans  v range (L)      s      bin\n";
     for (const TrialReport& t : r.trials) {
         char line[256];

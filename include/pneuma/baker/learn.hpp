@@ -57,9 +57,9 @@ struct TrialReport {
     bool used = false;        // had enough scans and volume spread for eq. 7
     std::string note;         // why not, when not used
     float v_min = 0, v_max = 0;
-    float type = 0;           // s: chest share at the predicted maximum inhale
+    float type = 0;           // s: chest share of the predicted change, maximum exhale to maximum inhale
     float type_raw = 0;       // before clamping to [0, 1]
-    float chest_dv_l = 0, stomach_dv_l = 0;  // region volume changes at maximum inhale
+    float chest_dv_l = 0, stomach_dv_l = 0;  // region volume changes, maximum exhale to maximum inhale
     uint32_t bin = 0;
     std::vector<float> w;     // eq. 7: 2 x M, row 0 intercept, row 1 slope
     float r2_first = 0;       // R^2 of the linear fit of b_1
