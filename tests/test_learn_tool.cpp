@@ -57,7 +57,7 @@ TEST_CASE("pneuma-bake learn writes a model and a report that info and reconstru
     Run r = run("learn " + dir + " --out " + model + " --components 8");
     INFO(r.out);
     REQUIRE(r.code == 0);
-    CHECK(contains(r.out, "variance explained"));
+    CHECK(contains(r.out, "of the variance"));
     CHECK(contains(r.out, "%"));  // the progress bar
     for (const char* f : {"report.json", "summary.txt", "fig10_coefficient_vs_volume.svg", "fig11_slopes_per_type.svg",
                           "fig12_weight_functions.svg", "variance_explained.svg"})
