@@ -10,6 +10,7 @@
 
 #include "corpus_fixture.hpp"
 #include "pneuma/baker/breathscape.hpp"
+#include "pneuma/baker/io.hpp"
 #include "pneuma/baker/learn.hpp"
 #include "pneuma/baker/model_file.hpp"
 #include "pneuma/baker/training_report.hpp"
@@ -286,4 +287,37 @@ TEST_CASE("bad input fails with a clear message") {
     s = learn_model(c, LearnOptions{}, cancel, model);
     CHECK(!s.ok());
     CHECK(s.message().find("cancelled") != std::string::npos);
+}
+
+// tests/data/golden_v1.pnml was written by
+//   pneuma_make_corpus DIR --subjects 4 --trials 3 --scans 5 --rings 24 --ring-vertices 6
+//   pneuma-bake learn DIR --out golden_v1.pnml --components 4
+// Every later reader must load it; re-serializing it gives the same bytes.
+TEST_CASE("golden v1 .pnml decodes") {
+    AlignedBytes bytes;
+    REQUIRE(read_file(std::string(PNEUMA_TEST_DATA) + "/golden_v1.pnml", bytes).ok());
+    LearnedModel m;
+    const Status s = read_model(bytes.span(), "golden_v1.pnml", m);
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    CHECK(m.mesh.vertex_count() == 146);
+    CHECK(m.mesh.triangle_count() == 288);
+    CHECK(m.part_count() == 6);
+    CHECK(m.mesh.part_names[4] == "chest");
+    CHECK(m.basis_count == 4);
+    CHECK(m.subject_count == 4);
+    CHECK(m.scan_count == 60);
+    CHECK(m.bins.size() == 10);
+    CHECK(m.has_gender[0]);
+    CHECK(m.has_gender[1]);
+    std::vector<uint8_t> again;
+    REQUIRE(write_model(m, again).ok());
+    CHECK(std::equal(again.begin(), again.end(), bytes.data(), bytes.data() + bytes.size()));
+    BreathScape scape;
+    REQUIRE(scape.init(m).ok());
+    BreathParams p;
+    p.v = 1.0;
+    std::vector<double> x;
+    scape.reconstruct(p, x);
+    REQUIRE(x.size() == 146 * 3);
+    for (double c : x) REQUIRE(std::isfinite(c));
 }

@@ -33,9 +33,16 @@ Run run(const std::string& args) {
 }
 bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
 
-// A small corpus directory, written once.
+// A small corpus directory, written once per process and removed at exit.
+struct TempDir {
+    std::string path;
+    ~TempDir() {
+        std::error_code ec;
+        if (!path.empty()) fs::remove_all(path, ec);
+    }
+};
 const std::string& corpus_dir() {
-    static const std::string dir = [] {
+    static const TempDir dir{[] {
         const std::string d = (fs::temp_directory_path() / ("pneuma_learn_corpus_" + std::to_string(::getpid()))).string();
         pneuma_test::FixtureOptions o;
         o.rings = 32;
@@ -46,8 +53,8 @@ const std::string& corpus_dir() {
         const pneuma::baker::Status s = c.write(d);
         REQUIRE_MESSAGE(s.ok(), s.message());
         return d;
-    }();
-    return dir;
+    }()};
+    return dir.path;
 }
 }  // namespace
 
