@@ -29,7 +29,7 @@ if(PNEUMA_SANITIZE)
 endif()
 
 add_subdirectory(runtime)
-if(PNEUMA_BUILD_BAKER OR PNEUMA_BUILD_TESTS)
+if(PNEUMA_BUILD_BAKER OR PNEUMA_BUILD_TESTS OR PNEUMA_BUILD_FUZZ)
   add_subdirectory(baker)
 endif()
 if(PNEUMA_BUILD_TESTS)

@@ -20,5 +20,7 @@ run() {  # name seed-dir
 }
 mkdir -p build-fuzz/seeds/pnb && cp tests/data/*.pnb build-fuzz/seeds/pnb/
 run fuzz_pnb build-fuzz/seeds/pnb
+mkdir -p build-fuzz/seeds/pnml && cp tests/data/*.pnml build-fuzz/seeds/pnml/
+run fuzz_pnml build-fuzz/seeds/pnml
 if ls build-fuzz/findings/* >/dev/null 2>&1; then echo "fuzz: findings in build-fuzz/findings"; exit 1; fi
 echo "fuzz: no findings"

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <map>
 
 #include "corpus_fixture.hpp"
@@ -14,6 +15,7 @@
 #include "pneuma/baker/learn.hpp"
 #include "pneuma/baker/model_file.hpp"
 #include "pneuma/baker/training_report.hpp"
+#include "pneuma/pneuma.h"
 
 using namespace pneuma::baker;
 using pneuma_test::FixtureCorpus;
@@ -320,4 +322,57 @@ TEST_CASE("golden v1 .pnml decodes") {
     scape.reconstruct(p, x);
     REQUIRE(x.size() == 146 * 3);
     for (double c : x) REQUIRE(std::isfinite(c));
+}
+
+namespace {
+// The golden model with one section's bytes changed by `edit` and the checksum made right, so
+// the change reaches the model reader's own validation.
+template <class Edit>
+Status read_edited(uint32_t kind, Edit edit) {
+    AlignedBytes bytes;
+    REQUIRE(read_file(std::string(PNEUMA_TEST_DATA) + "/golden_v1.pnml", bytes).ok());
+    pn_container c;
+    REQUIRE(pn_container_open(bytes.data(), bytes.size(), PN_MAGIC_MODEL, PN_MODEL_VERSION, &c) == PN_OK);
+    uint64_t size = 0;
+    const uint8_t* at = (const uint8_t*)pn_container_section(&c, kind, &size);
+    REQUIRE(at);
+    edit(bytes.data() + (at - bytes.data()), size);
+    const uint32_t crc = pn_crc32(0, bytes.data() + PN_HEADER_SIZE, bytes.size() - PN_HEADER_SIZE);
+    std::memcpy(bytes.data() + 24, &crc, 4);
+    LearnedModel m;
+    return read_model(bytes.span(), "edited.pnml", m);
+}
+}  // namespace
+
+TEST_CASE("the .pnml reader rejects inconsistent models with a message naming the field") {
+    auto put32 = [](uint8_t* p, size_t off, uint32_t v) { std::memcpy(p + off, &v, 4); };
+    Status s = read_edited(PN_SECTION_MODEL_INFO, [&](uint8_t* p, uint64_t) { put32(p, 0, 0xFFFFFFFFu); });
+    CHECK(!s.ok());
+    CHECK(s.message().find("vertex_count") != std::string::npos);
+    s = read_edited(PN_SECTION_MODEL_INFO, [&](uint8_t* p, uint64_t) { put32(p, 12, 5); });  // basis_count
+    CHECK(!s.ok());
+    CHECK(s.message().find("GBAS") != std::string::npos);
+    s = read_edited(PN_SECTION_TEMPLATE_TRIANGLES, [&](uint8_t* p, uint64_t) { put32(p, 0, 100000); });
+    CHECK(!s.ok());
+    CHECK(s.message().find("vertex") != std::string::npos);
+    s = read_edited(PN_SECTION_SHAPE_BASES, [&](uint8_t* p, uint64_t) {
+        const float nan = std::nanf("");
+        std::memcpy(p + 40, &nan, 4);
+    });
+    CHECK(!s.ok());
+    CHECK(s.message().find("NaN") != std::string::npos);
+    s = read_edited(PN_SECTION_TEMPLATE_LABELS, [&](uint8_t* p, uint64_t) { p[0] = 200; });  // part label
+    CHECK(!s.ok());
+    CHECK(s.message().find("part") != std::string::npos);
+    // Random single-byte damage anywhere in a section: a clear error or a valid model, never a crash.
+    uint64_t state = 12345;
+    for (uint32_t kind : {PN_SECTION_MODEL_INFO, PN_SECTION_TEMPLATE_TRIANGLES, PN_SECTION_TYPE_BINS, PN_SECTION_POSE,
+                          PN_SECTION_WEIGHTS, PN_SECTION_PART_NAMES, PN_SECTION_META}) {
+        for (int k = 0; k < 40; ++k) {
+            state = state * 6364136223846793005ull + 1442695040888963407ull;
+            const uint64_t r = state >> 16;
+            s = read_edited(kind, [&](uint8_t* p, uint64_t size) { p[r % size] ^= uint8_t(1u << (r >> 40) % 8); });
+            if (!s.ok()) CHECK(s.message().rfind("edited.pnml", 0) == 0);
+        }
+    }
 }
