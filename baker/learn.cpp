@@ -7,10 +7,17 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <future>
 #include <map>
 #include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include "pneuma/baker/breathscape.hpp"
 #include "pneuma/baker/learn.hpp"
@@ -56,6 +63,49 @@ bool fit_line(const std::vector<double>& v, const double* y, size_t stride, doub
 
 struct Cancelled {};
 
+// The shape matrix (one column of 9F floats per scan): in memory when it fits the budget,
+// otherwise in a temporary file mapped into memory, so that the operating system pages it in
+// and out. Every pass over it (the in-place B = S - D, the Gram matrix by row chunks, G = B U)
+// reads it once, front to back within each column, so paging costs one read of the file per
+// pass rather than thrashing.
+class ShapeMatrix {
+public:
+    ShapeMatrix() = default;
+    ShapeMatrix(const ShapeMatrix&) = delete;
+    ShapeMatrix& operator=(const ShapeMatrix&) = delete;
+    ~ShapeMatrix() {
+        if (map_) munmap(map_, bytes_);
+    }
+    Status init(uint64_t bytes, uint64_t budget, const std::string& dir) {
+        bytes_ = bytes;
+        if (bytes <= budget) {
+            memory_.assign(bytes / sizeof(float), 0.f);
+            return {};
+        }
+        std::string path = (dir.empty() ? std::filesystem::temp_directory_path().string() : dir) + "/pneuma-learn-XXXXXX";
+        const int fd = mkstemp(path.data());
+        if (fd < 0) return Status::error("learn: the shape matrix (" + std::to_string(bytes >> 20) + " MiB) exceeds the memory budget and no temporary file can be made in '" + path + "': " + std::strerror(errno));
+        unlink(path.c_str());  // gone when the mapping and descriptor close, whatever happens
+        if (ftruncate(fd, (off_t)bytes) != 0) {
+            const std::string why = std::strerror(errno);
+            close(fd);
+            return Status::error("learn: cannot size the temporary shape matrix file in '" + path + "' to " + std::to_string(bytes >> 20) + " MiB: " + why);
+        }
+        void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+        close(fd);
+        if (p == MAP_FAILED) return Status::error(std::string("learn: cannot map the temporary shape matrix file: ") + std::strerror(errno));
+        map_ = p;
+        return {};
+    }
+    float* data() { return map_ ? (float*)map_ : memory_.data(); }
+    bool spilled() const { return map_ != nullptr; }
+
+private:
+    std::vector<float> memory_;
+    void* map_ = nullptr;
+    uint64_t bytes_ = 0;
+};
+
 }  // namespace
 
 Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& progress, LearnedModel& model,
@@ -71,9 +121,6 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
     if (opt.components < 1 || opt.components > PN_MODEL_MAX_BASES) return Status::error("learn: components must be 1..1024");
     if (opt.type_bins < 1 || opt.type_bins > 1024) return Status::error("learn: type_bins must be 1..1024");
     const uint64_t s_bytes = uint64_t(R) * N * sizeof(float);
-    if (s_bytes > opt.max_memory_bytes)
-        return Status::error("learn: the shape matrix of " + std::to_string(N) + " scans x " + std::to_string(F) + " triangles needs " +
-                             std::to_string(s_bytes >> 20) + " MiB, above the memory limit of " + std::to_string(opt.max_memory_bytes >> 20) + " MiB");
     rep.scans = (uint32_t)N;
     rep.vertices = (uint32_t)V;
     rep.triangles = (uint32_t)F;
@@ -93,7 +140,10 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
         if (Status s = poisson.init(mesh); !s) return s;
 
         // ---- Pass over the scans: S into the shape matrix (float, one column per scan) ----
-        std::vector<float> Smat(R * N);
+        ShapeMatrix shape_matrix;
+        if (Status st = shape_matrix.init(s_bytes, opt.max_memory_bytes, opt.spill_directory); !st) return st;
+        rep.s_matrix_spilled = shape_matrix.spilled();
+        float* const Smat = shape_matrix.data();
         std::vector<float> pose(N * P * 3);
         std::vector<double> volume(N);
         std::vector<uint32_t> subject_of(N), trial_of(N);
@@ -152,7 +202,7 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
                     fitter.fit(ptr.data(), count, fits.data());
                     for (size_t k = 0; k < count; ++k) {
                         const size_t i = b0 + k;
-                        std::copy(fits[k].shape.begin(), fits[k].shape.end(), Smat.begin() + i * R);
+                        std::copy(fits[k].shape.begin(), fits[k].shape.end(), Smat + i * R);
                         std::copy(fits[k].pose.begin(), fits[k].pose.end(), pose.begin() + i * P * 3);
                         volume[i] = fits[k].volume_l;
                     }
@@ -218,7 +268,7 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
 
         // ---- PCA of B by its Gram matrix (N x N) ----
         const auto t_pca = Clock::now();
-        Eigen::Map<const Eigen::MatrixXf> B(Smat.data(), (Eigen::Index)R, (Eigen::Index)N);
+        Eigen::Map<const Eigen::MatrixXf> B(Smat, (Eigen::Index)R, (Eigen::Index)N);
         Eigen::MatrixXd K = Eigen::MatrixXd::Zero((Eigen::Index)N, (Eigen::Index)N);
         {
             // Row chunks in order; within a chunk, fixed column blocks of the lower triangle

@@ -124,7 +124,8 @@ std::string training_summary(const LearnReport& r, const LearnedModel& m) {
     o += "gender: male mean type " + fmt("%.2f", r.mean_type_by_sex[0]) + ", female " + fmt("%.2f", r.mean_type_by_sex[1]) + "; breathing pose, largest part rotation per litre: male " +
          fmt("%.2f", r.pose_degrees_per_litre[0]) + " deg, female " + fmt("%.2f", r.pose_degrees_per_litre[1]) + " deg\n";
     o += "\ntime: scans " + fmt("%.1f", r.seconds_scans) + " s, PCA " + fmt("%.1f", r.seconds_pca) + " s, model " + fmt("%.1f", r.seconds_model) + " s, total " +
-         fmt("%.1f", r.seconds_total) + " s; shape matrix " + std::to_string(r.s_matrix_bytes >> 20) + " MiB\n";
+         fmt("%.1f", r.seconds_total) + " s; shape matrix " + std::to_string(r.s_matrix_bytes >> 20) + " MiB" +
+         (r.s_matrix_spilled ? " (in a mapped temporary file)" : "") + "\n";
     if (!r.warnings.empty()) {
         o += "\nwarnings:\n";
         for (const std::string& w : r.warnings) o += "  - " + w + "\n";
@@ -138,7 +139,7 @@ Status write_training_report(const LearnReport& r, const LearnedModel& m, const 
     if (ec) return Status::error(dir + ": cannot create the report directory: " + ec.message());
     nlohmann::json j = stats_json(r, nullptr);
     j["timing_s"] = {{"scans", r.seconds_scans}, {"pca", r.seconds_pca}, {"model", r.seconds_model}, {"total", r.seconds_total}};
-    j["memory"] = {{"shape_matrix_bytes", r.s_matrix_bytes}, {"eq5_factor_nonzeros", r.factor_nonzeros}};
+    j["memory"] = {{"shape_matrix_bytes", r.s_matrix_bytes}, {"shape_matrix_in_temporary_file", r.s_matrix_spilled}, {"eq5_factor_nonzeros", r.factor_nonzeros}};
     nlohmann::json rows = nlohmann::json::array();
     for (const ScanRow& s : r.scan_rows) rows.push_back({{"trial", s.trial}, {"v", s.v}, {"b", s.b}, {"p", s.p}});
     j["scans"] = rows;

@@ -376,3 +376,27 @@ TEST_CASE("the .pnml reader rejects inconsistent models with a message naming th
         }
     }
 }
+
+TEST_CASE("a shape matrix above the memory budget goes to a mapped temporary file, with the same model") {
+    FixtureOptions o;
+    o.subjects = 3;
+    o.scans_per_trial = 4;
+    FixtureCorpus c(o);
+    LearnedModel a, b;
+    LearnReport ra, rb;
+    REQUIRE(learn_model(c, LearnOptions{}, {}, a, &ra).ok());
+    LearnOptions small;
+    small.max_memory_bytes = 1 << 20;
+    const Status s = learn_model(c, small, {}, b, &rb);
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    CHECK(!ra.s_matrix_spilled);
+    CHECK(rb.s_matrix_spilled);
+    std::vector<uint8_t> ba, bb;
+    REQUIRE(write_model(a, ba).ok());
+    REQUIRE(write_model(b, bb).ok());
+    CHECK(ba == bb);
+    small.spill_directory = "/nonexistent/dir";
+    const Status bad = learn_model(c, small, {}, b);
+    CHECK(!bad.ok());
+    CHECK(bad.message().find("/nonexistent/dir") != std::string::npos);
+}

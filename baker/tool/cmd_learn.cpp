@@ -44,7 +44,10 @@ bool parse_number(const std::string& s, double& out) {
 int cmd_learn(const Args& args) {
     const char* usage =
         "usage: pneuma-bake learn CORPUS --out model.pnml [--report DIR] [--components M] [--beta B]\n"
-        "                         [--pose-components N] [--bins K] [--threads T] [--quiet]";
+        "                         [--pose-components N] [--bins K] [--threads T] [--memory-budget GB]\n"
+        "                         [--spill-dir DIR] [--quiet]\n"
+        "  --memory-budget: above this the shape matrix (36 x triangles x scans bytes) goes to a mapped\n"
+        "  temporary file in --spill-dir (default: the system's temporary directory); default 6 GB";
     std::string corpus, out, report_dir;
     baker::LearnOptions opt;
     bool quiet = false;
@@ -63,6 +66,8 @@ int cmd_learn(const Args& args) {
         else if (a == "--pose-components" && value(v) && v >= 0 && v <= 765) opt.pose_components = (uint32_t)v;
         else if (a == "--bins" && value(v) && v >= 1 && v <= 1024) opt.type_bins = (uint32_t)v;
         else if (a == "--threads" && value(v) && v >= 1 && v <= 64) opt.threads = (uint32_t)v;
+        else if (a == "--memory-budget" && value(v) && v >= 0 && v <= 1e6) opt.max_memory_bytes = uint64_t(v * double(1ull << 30));
+        else if (a == "--spill-dir" && i + 1 < args.size()) opt.spill_directory = args[++i];
         else if (a == "--quiet") quiet = true;
         else if (a.rfind("--", 0) != 0 && corpus.empty()) corpus = a;
         else return fail("learn: bad or incomplete argument '" + a + "'\n" + usage);

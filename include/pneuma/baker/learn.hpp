@@ -45,7 +45,11 @@ struct LearnOptions {
     uint32_t min_trials_per_bin = 2;  // fewer: bin flagged sparse
     uint32_t min_scans_per_trial = 3; // fewer, or no volume spread: trial not used
     uint32_t threads = 2;          // worker threads for the per-scan solves and the Gram matrix
-    uint64_t max_memory_bytes = uint64_t(6) << 30;  // refuse corpora whose S matrix exceeds this
+    // The shape matrix S (36 x triangles x scans bytes) stays in memory up to this size; above it,
+    // it lives in an unlinked temporary file in spill_directory (empty: the system's temporary
+    // directory) mapped into memory, and the operating system pages it.
+    uint64_t max_memory_bytes = uint64_t(6) << 30;
+    std::string spill_directory;
     bool keep_scan_table = true;   // keep per-scan (v, b_1..b_4) in the report for figure 10
 };
 
@@ -92,6 +96,7 @@ struct LearnReport {
     // timings, seconds
     double seconds_scans = 0, seconds_pca = 0, seconds_model = 0, seconds_total = 0;
     uint64_t s_matrix_bytes = 0;
+    bool s_matrix_spilled = false;  // the shape matrix was in a mapped temporary file
     uint64_t factor_nonzeros = 0;
 };
 
