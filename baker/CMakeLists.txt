@@ -3,7 +3,8 @@
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 add_library(pneuma_baker_core STATIC
   io.cpp container_writer.cpp baked_writer.cpp info.cpp synthetic_asset.cpp
-  clip_table.cpp clip_import.cpp clip_fit.cpp clip_writer.cpp clip_anim.cpp)
+  clip_table.cpp clip_import.cpp clip_fit.cpp clip_writer.cpp clip_anim.cpp
+  template_mesh.cpp model_file.cpp)
 add_library(pneuma::baker_core ALIAS pneuma_baker_core)
 target_link_libraries(pneuma_baker_core PUBLIC pneuma::runtime PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(pneuma_baker_core PRIVATE -Wall -Wextra)
@@ -23,13 +24,14 @@ find_package(Threads REQUIRED)
 
 add_library(pneuma_baker STATIC baker.cpp clip_gltf.cpp
   mesh.cpp remesh.cpp implicit_body.cpp body_template.cpp render.cpp shape_space.cpp breathing.cpp
-  synth_corpus.cpp mesh_import.cpp pictures.cpp)
+  synth_corpus.cpp mesh_import.cpp pictures.cpp
+  shape_fitter.cpp breathscape.cpp learn.cpp training_report.cpp svg.cpp mesh_io.cpp corpus_dir.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core TinyGLTF::TinyGLTF Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm PkgConfig::STB)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
 add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp
-  tool/cmd_synth.cpp tool/cmd_render.cpp)
+  tool/cmd_synth.cpp tool/cmd_render.cpp tool/cmd_learn.cpp tool/cmd_reconstruct.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pneuma/baker/clip.hpp"
+#include "pneuma/baker/model_file.hpp"
 #include "pneuma/pneuma.h"
 
 namespace pneuma::baker {
@@ -97,16 +98,14 @@ Status describe_asset(std::span<const uint8_t> bytes, const std::string& name, s
         j["container"] = container_json(c.container);
         j["clip"] = nlohmann::json::parse(describe_clip_json(c));
         j["metadata"] = metadata_json(c.meta, c.meta_size);
-    } else if (magic == PN_MAGIC_MODEL || magic == PN_MAGIC_CLIP) {
-        // Container-level view; the model and clip readers add their own details.
+    } else if (magic == PN_MAGIC_MODEL) {
+        LearnedModel model;
+        if (Status s = read_model(bytes, name, model); !s) return s;
         pn_container c;
-        const pn_result r = pn_container_open(bytes.data(), bytes.size(), magic, 0xFFFFFFFFu, &c);
-        if (r != PN_OK) return Status::error(name + ": invalid Pneuma container: " + pn_result_message(r));
-        j["kind"] = magic == PN_MAGIC_MODEL ? "model" : "clip";
+        pn_container_open(bytes.data(), bytes.size(), magic, PN_MODEL_VERSION, &c);
+        j["kind"] = "model";
         j["container"] = container_json(c);
-        uint64_t size = 0;
-        const char* meta = (const char*)pn_container_section(&c, PN_SECTION_META, &size);
-        j["metadata"] = metadata_json(meta, size);
+        j["model"] = nlohmann::json::parse(describe_model_json(model));
     } else {
         return Status::error(name + ": not a Pneuma asset (magic '" + fourcc(magic) + "'; expected PNBK, PNML or PNCL)");
     }

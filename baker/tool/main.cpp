@@ -21,6 +21,8 @@ const Command kCommands[] = {
     {"breath", "bake procedural breathing into a breath clip", "breath --state S --out OUT.pnc", &cmd_breath},
     {"synth", "write a synthetic breathing-scan corpus (progress bar)", "synth --out DIR [--subjects N ...]", &cmd_synth},
     {"render", "PNG pictures: template, subjects, chest vs stomach inhale", "render --out DIR [--template F]", &cmd_render},
+    {"learn", "learn the breathing model from registered scans", "learn CORPUS --out model.pnml", &cmd_learn},
+    {"reconstruct", "BreathSCAPE mesh for (s, v, gender) from a model", "reconstruct --model M --s S --v V --out mesh.obj", &cmd_reconstruct},
 };
 
 void usage(FILE* f) {
