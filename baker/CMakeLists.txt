@@ -16,11 +16,19 @@ endif()
 find_package(Eigen3 3.4 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
 
-add_library(pneuma_baker STATIC baker.cpp)
+find_package(draco CONFIG REQUIRED)
+
+add_library(pneuma_baker STATIC baker.cpp
+  tinygltf_impl.cpp gltf_import.cpp obj_import.cpp character_import.cpp joint_map.cpp
+  gltf_export.cpp morph_targets.cpp preview.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm)
+# tinygltf is compiled here (tinygltf_impl.cpp) with Draco decoding; Draco is the shared library
+# (the static one carries its own tinygltf, see TOOLCHAIN.md). Public: tests build glTF files
+# with the same tinygltf configuration (baker/tinygltf_include.hpp).
+target_link_libraries(pneuma_baker PUBLIC draco::draco)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
-add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp)
+add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_preview.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
