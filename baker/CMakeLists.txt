@@ -20,7 +20,8 @@ find_package(draco CONFIG REQUIRED)
 
 add_library(pneuma_baker STATIC baker.cpp
   tinygltf_impl.cpp gltf_import.cpp obj_import.cpp character_import.cpp joint_map.cpp
-  gltf_export.cpp morph_targets.cpp preview.cpp)
+  gltf_export.cpp morph_targets.cpp preview.cpp
+  bake.cpp bake_geometry.cpp synthetic_model.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm)
 # tinygltf is compiled here (tinygltf_impl.cpp) with Draco decoding; Draco is the shared library
@@ -29,6 +30,6 @@ target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core PRIVATE nlohmann_js
 target_link_libraries(pneuma_baker PUBLIC draco::draco)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
-add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_preview.cpp)
+add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_preview.cpp tool/cmd_bake.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,332 @@
+// glTF 2.0 / GLB and OBJ output of a character (gltf_export.hpp): the file's node hierarchy and
+// skins, its own mesh-space vertex values, breathing morph targets mapped into mesh space and a
+// weights animation.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <cctype>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "character_internal.hpp"
+#include "pneuma/baker/gltf_export.hpp"
+#include "pneuma/baker/io.hpp"
+#include "tinygltf_include.hpp"
+
+namespace pneuma::baker {
+
+using namespace detail;
+
+namespace {
+
+std::string itos(uint64_t v) { return std::to_string(v); }
+
+// One growing buffer; each accessor gets its own 4-byte aligned bufferView.
+struct Builder {
+    tinygltf::Model& model;
+    std::vector<unsigned char>& bytes;
+
+    int view(const void* data, size_t size, int target) {
+        while (bytes.size() % 4) bytes.push_back(0);
+        tinygltf::BufferView bv;
+        bv.buffer = 0;
+        bv.byteOffset = bytes.size();
+        bv.byteLength = size;
+        bv.target = target;
+        const auto* p = (const unsigned char*)data;
+        bytes.insert(bytes.end(), p, p + size);
+        model.bufferViews.push_back(bv);
+        return (int)model.bufferViews.size() - 1;
+    }
+    // Float accessor of `count` elements of `comps` components; min/max when asked.
+    int floats(const std::vector<float>& v, int comps, int type, bool minmax, int target) {
+        tinygltf::Accessor a;
+        a.bufferView = view(v.data(), v.size() * 4, target);
+        a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+        a.count = v.size() / comps;
+        a.type = type;
+        if (minmax && a.count > 0) {
+            a.minValues.assign(comps, INFINITY);
+            a.maxValues.assign(comps, -INFINITY);
+            for (size_t i = 0; i < a.count; ++i)
+                for (int k = 0; k < comps; ++k) {
+                    a.minValues[k] = std::min(a.minValues[k], (double)v[i * comps + k]);
+                    a.maxValues[k] = std::max(a.maxValues[k], (double)v[i * comps + k]);
+                }
+        }
+        model.accessors.push_back(a);
+        return (int)model.accessors.size() - 1;
+    }
+    int u16(const std::vector<uint16_t>& v, int comps, int type, int target) {
+        tinygltf::Accessor a;
+        a.bufferView = view(v.data(), v.size() * 2, target);
+        a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+        a.count = v.size() / comps;
+        a.type = type;
+        model.accessors.push_back(a);
+        return (int)model.accessors.size() - 1;
+    }
+    int u32(const std::vector<uint32_t>& v) {
+        tinygltf::Accessor a;
+        a.bufferView = view(v.data(), v.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+        a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+        a.count = v.size();
+        a.type = TINYGLTF_TYPE_SCALAR;
+        model.accessors.push_back(a);
+        return (int)model.accessors.size() - 1;
+    }
+};
+
+Mat3 vertex_map(const Character& c, uint32_t v) {
+    Mat3 L;
+    for (int k = 0; k < 9; ++k) L[k] = c.to_normalised[size_t(v) * 9 + k];
+    return L;
+}
+
+Vec3 get3(const std::vector<float>& a, uint32_t v) { return {a[size_t(v) * 3], a[size_t(v) * 3 + 1], a[size_t(v) * 3 + 2]}; }
+
+// Unit normal in mesh space for a normalised-frame normal n.
+Vec3 normal_to_mesh(const Mat3& L, const Vec3& n) {
+    Vec3 m = mul(transpose(L), n);
+    const double len = length(m);
+    return len > 0 ? Vec3{m[0] / len, m[1] / len, m[2] / len} : Vec3{0, 1, 0};
+}
+
+}  // namespace
+
+Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& options, std::vector<uint8_t>& out) {
+    out.clear();
+    if (!scene.character) return Status::error("glTF export: no character");
+    const Character& c = *scene.character;
+    const uint32_t N = c.vertex_count();
+    const std::string at = "glTF export of " + c.source;
+    if (options.draco)
+        return Status::error(at + ": Draco compression of the output is not implemented yet (write without --draco)");
+    if (options.sparse_targets) return Status::error(at + ": sparse morph targets are not implemented yet");
+    if (c.to_normalised.size() != size_t(N) * 9 || c.source_positions.size() != size_t(N) * 3 ||
+        c.source_normals.size() != size_t(N) * 3)
+        return Status::error(at + ": the character lacks its source (mesh-space) values");
+    if (scene.positions && scene.positions->size() != size_t(N) * 3)
+        return Status::error(at + ": positions has " + itos(scene.positions->size() / 3) + " vertices, the character " + itos(N));
+    if (scene.normals && scene.normals->size() != size_t(N) * 3)
+        return Status::error(at + ": normals has " + itos(scene.normals->size() / 3) + " vertices, the character " + itos(N));
+    const MorphTargets* mt = scene.targets;
+    size_t T = 0;
+    if (mt) {
+        T = mt->positions.size();
+        if (mt->names.size() != T || mt->default_weights.size() != T || (!mt->normals.empty() && mt->normals.size() != T))
+            return Status::error(at + ": morph targets: names, positions, normals and default_weights disagree in count");
+        for (size_t t = 0; t < T; ++t)
+            if (mt->positions[t].size() != size_t(N) * 3 || (!mt->normals.empty() && mt->normals[t].size() != size_t(N) * 3))
+                return Status::error(at + ": morph target " + itos(t) + " does not have one delta per vertex");
+    }
+    if (scene.animation) {
+        if (!mt || T == 0) return Status::error(at + ": an animation needs morph targets");
+        if (scene.animation->times.empty() || scene.animation->weights.size() != scene.animation->times.size() * T)
+            return Status::error(at + ": animation: " + itos(scene.animation->weights.size()) + " weights for " +
+                                 itos(scene.animation->times.size()) + " frames of " + itos(T) + " targets");
+    }
+
+    tinygltf::Model model;
+    std::vector<unsigned char> bytes;
+    Builder b{model, bytes};
+    model.asset.version = "2.0";
+    model.asset.generator = options.generator;
+
+    // Nodes as read.
+    for (const CharacterNode& n : c.nodes) {
+        tinygltf::Node o;
+        o.name = n.name;
+        o.children = n.children;
+        if (n.has_matrix) {
+            o.matrix.assign(n.matrix.begin(), n.matrix.end());
+        } else {
+            if (n.translation != std::array<double, 3>{0, 0, 0}) o.translation.assign(n.translation.begin(), n.translation.end());
+            if (n.rotation != std::array<double, 4>{0, 0, 0, 1}) o.rotation.assign(n.rotation.begin(), n.rotation.end());
+            if (n.scale != std::array<double, 3>{1, 1, 1}) o.scale.assign(n.scale.begin(), n.scale.end());
+        }
+        model.nodes.push_back(o);
+    }
+    for (const CharacterSkin& s : c.skins) {
+        tinygltf::Skin o;
+        o.name = s.name;
+        o.joints = s.joints;
+        o.skeleton = s.skeleton;
+        std::vector<float> ibm;
+        for (const auto& m : s.inverse_bind) ibm.insert(ibm.end(), m.begin(), m.end());
+        if (!ibm.empty()) o.inverseBindMatrices = b.floats(ibm, 16, TINYGLTF_TYPE_MAT4, false, 0);
+        model.skins.push_back(o);
+    }
+    // OBJ characters have no nodes: one synthetic root node holds the mesh.
+    const bool synthetic_root = c.nodes.empty();
+    if (synthetic_root) {
+        tinygltf::Node o;
+        o.name = c.primitives.empty() ? "character" : c.primitives[0].name;
+        model.nodes.push_back(o);
+    }
+
+    // One mesh per node instance with that node's primitives.
+    std::vector<int> node_mesh(model.nodes.size(), -1);
+    for (const CharacterPrimitive& cp : c.primitives) {
+        const int ni = synthetic_root ? 0 : cp.node;
+        if (ni < 0 || ni >= (int)model.nodes.size()) return Status::error(at + ": primitive " + cp.name + " has no node");
+        if (node_mesh[ni] < 0) {
+            tinygltf::Mesh m;
+            m.name = c.nodes.empty() ? cp.name : c.nodes[ni].name;
+            if (mt) {
+                m.weights.assign(mt->default_weights.begin(), mt->default_weights.end());
+                m.extras = tinygltf::Value(tinygltf::Value::Object{
+                    {"targetNames", tinygltf::Value([&] {
+                         tinygltf::Value::Array a;
+                         for (const auto& s : mt->names) a.emplace_back(s);
+                         return a;
+                     }())}});
+            }
+            model.meshes.push_back(m);
+            node_mesh[ni] = (int)model.meshes.size() - 1;
+            model.nodes[ni].mesh = node_mesh[ni];
+            if (cp.skin >= 0) model.nodes[ni].skin = cp.skin;
+        }
+        const uint32_t f = cp.first_vertex, n = cp.vertex_count;
+        std::vector<float> pos(size_t(n) * 3), nrm(size_t(n) * 3), uv;
+        std::vector<Mat3> inv(n);
+        for (uint32_t i = 0; i < n; ++i) {
+            const uint32_t v = f + i;
+            const Mat3 L = vertex_map(c, v);
+            if (!inverse(L, inv[i])) return Status::error(at + ": vertex " + itos(v) + " has a singular transform");
+            Vec3 p = get3(c.source_positions, v), nn = get3(c.source_normals, v);
+            if (scene.positions) {
+                const Vec3 d = mul(inv[i], sub(get3(*scene.positions, v), get3(c.positions, v)));
+                p = {p[0] + d[0], p[1] + d[1], p[2] + d[2]};
+            }
+            if (scene.normals) nn = normal_to_mesh(L, get3(*scene.normals, v));
+            for (int k = 0; k < 3; ++k) pos[size_t(i) * 3 + k] = (float)p[k], nrm[size_t(i) * 3 + k] = (float)nn[k];
+        }
+        tinygltf::Primitive p;
+        p.mode = TINYGLTF_MODE_TRIANGLES;
+        p.attributes["POSITION"] = b.floats(pos, 3, TINYGLTF_TYPE_VEC3, true, TINYGLTF_TARGET_ARRAY_BUFFER);
+        p.attributes["NORMAL"] = b.floats(nrm, 3, TINYGLTF_TYPE_VEC3, false, TINYGLTF_TARGET_ARRAY_BUFFER);
+        if (cp.has_texcoords) {
+            uv.assign(c.texcoords.begin() + size_t(f) * 2, c.texcoords.begin() + size_t(f + n) * 2);
+            p.attributes["TEXCOORD_0"] = b.floats(uv, 2, TINYGLTF_TYPE_VEC2, false, TINYGLTF_TARGET_ARRAY_BUFFER);
+        }
+        if (cp.has_skin) {
+            std::vector<uint16_t> j(c.joints.begin() + size_t(f) * 4, c.joints.begin() + size_t(f + n) * 4);
+            std::vector<float> w(c.weights.begin() + size_t(f) * 4, c.weights.begin() + size_t(f + n) * 4);
+            p.attributes["JOINTS_0"] = b.u16(j, 4, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
+            p.attributes["WEIGHTS_0"] = b.floats(w, 4, TINYGLTF_TYPE_VEC4, false, TINYGLTF_TARGET_ARRAY_BUFFER);
+        }
+        std::vector<uint32_t> idx(c.indices.begin() + cp.first_index, c.indices.begin() + cp.first_index + cp.index_count);
+        for (uint32_t& x : idx) x -= f;
+        p.indices = b.u32(idx);
+        for (size_t t = 0; t < T; ++t) {
+            std::vector<float> d(size_t(n) * 3), dn;
+            for (uint32_t i = 0; i < n; ++i) {
+                const Vec3 dm = mul(inv[i], get3(mt->positions[t], f + i));
+                for (int k = 0; k < 3; ++k) d[size_t(i) * 3 + k] = (float)dm[k];
+            }
+            std::map<std::string, int> target;
+            target["POSITION"] = b.floats(d, 3, TINYGLTF_TYPE_VEC3, true, TINYGLTF_TARGET_ARRAY_BUFFER);
+            if (!mt->normals.empty()) {
+                dn.resize(size_t(n) * 3);
+                for (uint32_t i = 0; i < n; ++i) {
+                    const uint32_t v = f + i;
+                    const Vec3 n0 = get3(scene.normals ? *scene.normals : c.normals, v), dnn = get3(mt->normals[t], v);
+                    const Vec3 a = normal_to_mesh(vertex_map(c, v), n0);
+                    const Vec3 bb = normal_to_mesh(vertex_map(c, v), {n0[0] + dnn[0], n0[1] + dnn[1], n0[2] + dnn[2]});
+                    for (int k = 0; k < 3; ++k) dn[size_t(i) * 3 + k] = (float)(bb[k] - a[k]);
+                }
+                target["NORMAL"] = b.floats(dn, 3, TINYGLTF_TYPE_VEC3, false, TINYGLTF_TARGET_ARRAY_BUFFER);
+            }
+            p.targets.push_back(std::move(target));
+        }
+        model.meshes[node_mesh[ni]].primitives.push_back(std::move(p));
+    }
+
+    if (scene.animation) {
+        const MorphAnimation& an = *scene.animation;
+        tinygltf::Animation a;
+        a.name = an.name;
+        tinygltf::AnimationSampler s;
+        s.input = b.floats(an.times, 1, TINYGLTF_TYPE_SCALAR, true, 0);
+        s.output = b.floats(an.weights, 1, TINYGLTF_TYPE_SCALAR, false, 0);
+        s.interpolation = "LINEAR";
+        a.samplers.push_back(s);
+        for (size_t ni = 0; ni < node_mesh.size(); ++ni) {
+            if (node_mesh[ni] < 0) continue;
+            tinygltf::AnimationChannel ch;
+            ch.sampler = 0;
+            ch.target_node = (int)ni;
+            ch.target_path = "weights";
+            a.channels.push_back(ch);
+        }
+        model.animations.push_back(a);
+    }
+
+    tinygltf::Scene sc;
+    sc.name = "scene";
+    sc.nodes = synthetic_root ? std::vector<int>{0} : c.scene_roots;
+    model.scenes.push_back(sc);
+    model.defaultScene = 0;
+
+    tinygltf::Buffer buf;
+    buf.data = std::move(bytes);
+    model.buffers.push_back(std::move(buf));
+
+    tinygltf::TinyGLTF writer;
+    std::ostringstream os;
+    if (!writer.WriteGltfSceneToStream(&model, os, !options.binary, options.binary))
+        return Status::error(at + ": tinygltf failed to serialise the scene");
+    const std::string s = os.str();
+    out.assign(s.begin(), s.end());
+    return {};
+}
+
+Status save_character_gltf(const std::string& path, const GltfScene& scene, GltfExportOptions options) {
+    const auto ends = [&](const char* e) {
+        const size_t n = std::strlen(e);
+        return path.size() >= n && std::equal(path.end() - n, path.end(), e, [](char a, char b) { return std::tolower(a) == b; });
+    };
+    if (ends(".glb"))
+        options.binary = true;
+    else if (ends(".gltf"))
+        options.binary = false;
+    else
+        return Status::error(path + ": a glTF output must end in .glb or .gltf");
+    std::vector<uint8_t> bytes;
+    if (Status s = write_character_gltf(scene, options, bytes); !s) return Status::error(path + ": " + s.message());
+    return write_file_atomic(path, bytes);
+}
+
+Status save_character_obj(const std::string& path, const Character& c, const std::vector<float>* positions,
+                          const std::vector<float>* normals, bool normalised_frame) {
+    const uint32_t N = c.vertex_count();
+    if ((positions && positions->size() != size_t(N) * 3) || (normals && normals->size() != size_t(N) * 3))
+        return Status::error(path + ": positions/normals do not have one entry per character vertex");
+    const std::vector<float>& P = positions ? *positions : c.positions;
+    const std::vector<float>& Nn = normals ? *normals : c.normals;
+    Mat3 Rt = transpose(Mat3(c.frame.rotation));
+    std::string s = "# " + std::string("pneuma-bake: ") + c.source + "\n";
+    char line[160];
+    for (const CharacterPrimitive& cp : c.primitives) {
+        s += "o " + cp.name + "\n";
+        for (uint32_t v = cp.first_vertex; v < cp.first_vertex + cp.vertex_count; ++v) {
+            Vec3 p = get3(P, v), n = get3(Nn, v);
+            if (!normalised_frame) p = c.frame.unapply(p), n = mul(Rt, n);
+            std::snprintf(line, sizeof line, "v %.9g %.9g %.9g\nvn %.6g %.6g %.6g\n", p[0], p[1], p[2], n[0], n[1], n[2]);
+            s += line;
+        }
+    }
+    for (const CharacterPrimitive& cp : c.primitives)
+        for (uint32_t i = cp.first_index; i + 2 < cp.first_index + cp.index_count; i += 3) {
+            const uint32_t a = c.indices[i] + 1, b = c.indices[i + 1] + 1, d = c.indices[i + 2] + 1;
+            std::snprintf(line, sizeof line, "f %u//%u %u//%u %u//%u\n", a, a, b, b, d, d);
+            s += line;
+        }
+    return write_file_atomic(path, s);
+}
+
+}  // namespace pneuma::baker

@@ -14,7 +14,7 @@ doctest_discover_tests(pneuma_tests TEST_PREFIX "runtime: ")
 
 # Tool and baker tests.
 if(PNEUMA_BUILD_BAKER)
-  add_executable(pneuma_tool_tests main.cpp test_tool.cpp)
+  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_bake.cpp)
   target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker doctest::doctest)
   target_compile_definitions(pneuma_tool_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -17,6 +17,8 @@ struct Command {
 };
 
 int cmd_info(const Args& args);
+int cmd_preview(const Args& args);
+int cmd_bake(const Args& args);
 
 // Prints "pneuma-bake: <message>" to stderr and returns exit code 1.
 int fail(const std::string& message);

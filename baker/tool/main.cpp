@@ -17,6 +17,10 @@ namespace {
 
 const Command kCommands[] = {
     {"info", "print an asset's header, sections and metadata as JSON", "info FILE", &cmd_info},
+    {"bake", "bake a breathing model onto a character: .pnb, glTF with morph targets, report",
+     "bake --model M --character C --out O.pnb", &cmd_bake},
+    {"preview", "write the character as the runtime deforms it at (s, v)",
+     "preview --asset A --character C --out O", &cmd_preview},
 };
 
 void usage(FILE* f) {

@@ -1,0 +1,296 @@
+// Geometry of the bake: volumes, the displacement Poisson solve and closest-point grids.
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "bake_internal.hpp"
+#include "pneuma/baker/bake.hpp"
+
+namespace pneuma::baker {
+
+double triangle_mesh_volume_l(const std::vector<float>& x, const std::vector<uint32_t>& tri) {
+    double v = 0;
+    for (size_t t = 0; t + 2 < tri.size(); t += 3) {
+        const float *a = &x[size_t(tri[t]) * 3], *b = &x[size_t(tri[t + 1]) * 3], *c = &x[size_t(tri[t + 2]) * 3];
+        v += (double)a[0] * ((double)b[1] * c[2] - (double)b[2] * c[1]) - (double)a[1] * ((double)b[0] * c[2] - (double)b[2] * c[0]) +
+             (double)a[2] * ((double)b[0] * c[1] - (double)b[1] * c[0]);
+    }
+    return v / 6.0 * 1000.0;
+}
+
+double triangle_region_volume_l(const std::vector<float>& x, const std::vector<uint32_t>& tri, const std::vector<uint8_t>& region,
+                                uint8_t which, const std::array<double, 3>& o) {
+    double v = 0;
+    for (size_t t = 0; t + 2 < tri.size(); t += 3) {
+        if (region[t / 3] != which) continue;
+        double p[3][3];
+        for (int k = 0; k < 3; ++k)
+            for (int d = 0; d < 3; ++d) p[k][d] = x[size_t(tri[t + k]) * 3 + d] - o[d];
+        v += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) - p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
+             p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+    }
+    return v / 6.0 * 1000.0;
+}
+
+// ---- Poisson ---------------------------------------------------------------------------
+
+struct DisplacementPoisson::Impl {
+    size_t V = 0;
+    std::vector<float> x;
+    std::vector<uint32_t> tri;
+    std::vector<int> comp;                    // component per vertex
+    std::vector<int> free_index;              // -1 for pinned vertices
+    std::vector<std::vector<uint32_t>> hold;  // per component: vertices whose centroid stays
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+};
+
+DisplacementPoisson::DisplacementPoisson() = default;
+DisplacementPoisson::~DisplacementPoisson() { delete impl_; }
+
+Status DisplacementPoisson::init(const std::vector<float>& x, const std::vector<uint32_t>& tri, const std::vector<uint32_t>& anchor) {
+    delete impl_;
+    impl_ = new Impl;
+    Impl& m = *impl_;
+    m.V = x.size() / 3;
+    m.x = x;
+    m.tri = tri;
+    // Components (union-find over triangle edges).
+    std::vector<int> parent(m.V);
+    std::iota(parent.begin(), parent.end(), 0);
+    auto find = [&](int a) {
+        while (parent[a] != a) a = parent[a] = parent[parent[a]];
+        return a;
+    };
+    for (size_t t = 0; t + 2 < tri.size(); t += 3)
+        for (int k = 0; k < 2; ++k) {
+            const int a = find((int)tri[t]), b = find((int)tri[t + 1 + k]);
+            if (a != b) parent[std::max(a, b)] = std::min(a, b);
+        }
+    m.comp.assign(m.V, -1);
+    std::vector<int> root_comp(m.V, -1);
+    int nc = 0;
+    for (size_t v = 0; v < m.V; ++v) {
+        const int r = find((int)v);
+        if (root_comp[r] < 0) root_comp[r] = nc++;
+        m.comp[v] = root_comp[r];
+    }
+    m.hold.assign(nc, {});
+    for (uint32_t a : anchor)
+        if (a < m.V) m.hold[m.comp[a]].push_back(a);
+    std::vector<std::vector<uint32_t>> members(nc);
+    for (size_t v = 0; v < m.V; ++v) members[m.comp[v]].push_back((uint32_t)v);
+    for (int c = 0; c < nc; ++c) {
+        if (!m.hold[c].empty()) continue;
+        std::vector<uint32_t> vs = members[c];
+        std::sort(vs.begin(), vs.end(), [&](uint32_t a, uint32_t b) { return x[a * 3 + 1] < x[b * 3 + 1] || (x[a * 3 + 1] == x[b * 3 + 1] && a < b); });
+        vs.resize(std::max<size_t>(1, vs.size() / 100));
+        m.hold[c] = vs;
+    }
+    // Pin the first vertex of each component; the rest are unknowns.
+    m.free_index.assign(m.V, 0);
+    int nfree = 0;
+    std::vector<bool> pinned_comp(nc, false);
+    for (size_t v = 0; v < m.V; ++v) {
+        if (!pinned_comp[m.comp[v]]) {
+            pinned_comp[m.comp[v]] = true;
+            m.free_index[v] = -1;
+        } else {
+            m.free_index[v] = nfree++;
+        }
+    }
+    std::vector<Eigen::Triplet<double>> trip;
+    for (size_t t = 0; t + 2 < tri.size(); t += 3)
+        for (int k = 0; k < 3; ++k) {
+            const int i = m.free_index[tri[t + k]], j = m.free_index[tri[t + (k + 1) % 3]];
+            if (i >= 0) trip.emplace_back(i, i, 1.0);
+            if (j >= 0) trip.emplace_back(j, j, 1.0);
+            if (i >= 0 && j >= 0) trip.emplace_back(i, j, -1.0), trip.emplace_back(j, i, -1.0);
+        }
+    Eigen::SparseMatrix<double> L(nfree, nfree);
+    L.setFromTriplets(trip.begin(), trip.end());
+    if (nfree > 0) {
+        m.ldlt.compute(L);
+        if (m.ldlt.info() != Eigen::Success) return Status::error("Poisson: the mesh Laplacian could not be factored");
+    }
+    return {};
+}
+
+void DisplacementPoisson::solve(const double* G, std::vector<double>& out) const {
+    const Impl& m = *impl_;
+    out.assign(m.V * 3, 0.0);
+    int nfree = 0;
+    for (int f : m.free_index) nfree += f >= 0;
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(nfree, 3);
+    for (size_t t = 0; t + 2 < m.tri.size(); t += 3) {
+        const double* g = G + (t / 3) * 9;
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t vi = m.tri[t + k], vj = m.tri[t + (k + 1) % 3];
+            double e[3], ge[3];
+            for (int d = 0; d < 3; ++d) e[d] = (double)m.x[vj * 3 + d] - m.x[vi * 3 + d];
+            for (int r = 0; r < 3; ++r) ge[r] = g[r * 3] * e[0] + g[r * 3 + 1] * e[1] + g[r * 3 + 2] * e[2];
+            const int i = m.free_index[vi], j = m.free_index[vj];
+            for (int d = 0; d < 3; ++d) {
+                if (j >= 0) b(j, d) += ge[d];
+                if (i >= 0) b(i, d) -= ge[d];
+            }
+        }
+    }
+    Eigen::MatrixXd u = nfree > 0 ? Eigen::MatrixXd(m.ldlt.solve(b)) : Eigen::MatrixXd();
+    for (size_t v = 0; v < m.V; ++v)
+        if (m.free_index[v] >= 0)
+            for (int d = 0; d < 3; ++d) out[v * 3 + d] = u(m.free_index[v], d);
+    // Hold each component's anchor centroid still.
+    std::vector<std::array<double, 3>> shift(m.hold.size(), {0, 0, 0});
+    for (size_t c = 0; c < m.hold.size(); ++c) {
+        for (uint32_t a : m.hold[c])
+            for (int d = 0; d < 3; ++d) shift[c][d] += out[a * 3 + d];
+        for (int d = 0; d < 3; ++d) shift[c][d] /= (double)m.hold[c].size();
+    }
+    for (size_t v = 0; v < m.V; ++v)
+        for (int d = 0; d < 3; ++d) out[v * 3 + d] -= shift[m.comp[v]][d];
+}
+
+// ---- Closest points --------------------------------------------------------------------
+
+namespace detail {
+
+float closest_on_triangle(const float p[3], const float a[3], const float b[3], const float c[3], float bary[3]) {
+    auto sub = [](const float* x, const float* y, float* r) { r[0] = x[0] - y[0], r[1] = x[1] - y[1], r[2] = x[2] - y[2]; };
+    auto dot = [](const float* x, const float* y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
+    float ab[3], ac[3], ap[3], bp[3], cp[3];
+    sub(b, a, ab), sub(c, a, ac), sub(p, a, ap);
+    float u = 1, v = 0, w = 0;  // weights of a, b, c
+    const float d1 = dot(ab, ap), d2 = dot(ac, ap);
+    sub(p, b, bp);
+    const float d3 = dot(ab, bp), d4 = dot(ac, bp);
+    sub(p, c, cp);
+    const float d5 = dot(ab, cp), d6 = dot(ac, cp);
+    const float vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+    if (d1 <= 0 && d2 <= 0) {
+        u = 1, v = 0, w = 0;
+    } else if (d3 >= 0 && d4 <= d3) {
+        u = 0, v = 1, w = 0;
+    } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        const float t = d1 / (d1 - d3);
+        u = 1 - t, v = t, w = 0;
+    } else if (d6 >= 0 && d5 <= d6) {
+        u = 0, v = 0, w = 1;
+    } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        const float t = d2 / (d2 - d6);
+        u = 1 - t, v = 0, w = t;
+    } else if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        const float t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        u = 0, v = 1 - t, w = t;
+    } else {
+        const float den = va + vb + vc;
+        if (!(std::fabs(den) > 0)) {
+            u = 1, v = 0, w = 0;  // degenerate triangle: its first corner
+        } else {
+            v = vb / den, w = vc / den, u = 1 - v - w;
+        }
+    }
+    bary[0] = u, bary[1] = v, bary[2] = w;
+    float q[3], d[3];
+    for (int k = 0; k < 3; ++k) q[k] = u * a[k] + v * b[k] + w * c[k];
+    sub(p, q, d);
+    return dot(d, d);
+}
+
+void TriangleGrid::build(const std::vector<float>* vertices, const std::vector<uint32_t>* triangles, const std::vector<uint32_t>& subset) {
+    v_ = vertices, t_ = triangles;
+    std::vector<uint32_t> tris = subset;
+    if (tris.empty()) {
+        tris.resize(triangles->size() / 3);
+        std::iota(tris.begin(), tris.end(), 0u);
+    }
+    count_ = tris.size();
+    start_.clear(), items_.clear();
+    if (count_ == 0) return;
+    const auto& x = *v_;
+    const auto& t = *t_;
+    float hi[3];
+    for (int k = 0; k < 3; ++k) lo_[k] = INFINITY, hi[k] = -INFINITY;
+    double edge = 0;
+    for (uint32_t tr : tris)
+        for (int c = 0; c < 3; ++c) {
+            const float* p = &x[size_t(t[tr * 3 + c]) * 3];
+            const float* q = &x[size_t(t[tr * 3 + (c + 1) % 3]) * 3];
+            for (int k = 0; k < 3; ++k) lo_[k] = std::min(lo_[k], p[k]), hi[k] = std::max(hi[k], p[k]);
+            edge += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+        }
+    edge /= (double)(tris.size() * 3);
+    float ext = std::max({hi[0] - lo_[0], hi[1] - lo_[1], hi[2] - lo_[2], 1e-6f});
+    cell_ = std::max((float)edge * 2.f, ext / 128.f);
+    for (int k = 0; k < 3; ++k) dim_[k] = std::max(1, std::min(256, (int)std::ceil((hi[k] - lo_[k]) / cell_) + 1));
+    const size_t cells = size_t(dim_[0]) * dim_[1] * dim_[2];
+    std::vector<std::vector<uint32_t>> bins(cells);
+    for (uint32_t tr : tris) {
+        float bl[3] = {INFINITY, INFINITY, INFINITY}, bh[3] = {-INFINITY, -INFINITY, -INFINITY};
+        for (int c = 0; c < 3; ++c)
+            for (int k = 0; k < 3; ++k) {
+                const float v = x[size_t(t[tr * 3 + c]) * 3 + k];
+                bl[k] = std::min(bl[k], v), bh[k] = std::max(bh[k], v);
+            }
+        int a[3], b[3];
+        for (int k = 0; k < 3; ++k) {
+            a[k] = std::clamp((int)std::floor((bl[k] - lo_[k]) / cell_), 0, dim_[k] - 1);
+            b[k] = std::clamp((int)std::floor((bh[k] - lo_[k]) / cell_), 0, dim_[k] - 1);
+        }
+        for (int i = a[0]; i <= b[0]; ++i)
+            for (int j = a[1]; j <= b[1]; ++j)
+                for (int k = a[2]; k <= b[2]; ++k) bins[(size_t(i) * dim_[1] + j) * dim_[2] + k].push_back(tr);
+    }
+    start_.resize(cells + 1);
+    for (size_t c = 0; c < cells; ++c) {
+        start_[c] = (uint32_t)items_.size();
+        items_.insert(items_.end(), bins[c].begin(), bins[c].end());
+    }
+    start_[cells] = (uint32_t)items_.size();
+}
+
+float TriangleGrid::tri_distance(uint32_t tr, const float p[3], float bary[3]) const {
+    const auto& x = *v_;
+    const auto& t = *t_;
+    return closest_on_triangle(p, &x[size_t(t[tr * 3]) * 3], &x[size_t(t[tr * 3 + 1]) * 3], &x[size_t(t[tr * 3 + 2]) * 3], bary);
+}
+
+ClosestHit TriangleGrid::closest(const float p[3]) const {
+    ClosestHit h;
+    if (count_ == 0) return h;
+    int c[3];
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp((int)std::floor((p[k] - lo_[k]) / cell_), 0, dim_[k] - 1);
+    float best = INFINITY;
+    const int maxr = std::max({dim_[0], dim_[1], dim_[2]});
+    for (int r = 0; r <= maxr; ++r) {
+        // Cells at Chebyshev ring r are at least (r - 1) cells away (p projected onto the grid box).
+        const float bound = (float)std::max(0, r - 1) * cell_;
+        if (best < INFINITY && bound * bound > best) break;
+        for (int i = c[0] - r; i <= c[0] + r; ++i) {
+            if (i < 0 || i >= dim_[0]) continue;
+            for (int j = c[1] - r; j <= c[1] + r; ++j) {
+                if (j < 0 || j >= dim_[1]) continue;
+                for (int k = c[2] - r; k <= c[2] + r; ++k) {
+                    if (k < 0 || k >= dim_[2]) continue;
+                    if (std::max({std::abs(i - c[0]), std::abs(j - c[1]), std::abs(k - c[2])}) != r) continue;
+                    const size_t cell = (size_t(i) * dim_[1] + j) * dim_[2] + k;
+                    for (uint32_t q = start_[cell]; q < start_[cell + 1]; ++q) {
+                        float b[3];
+                        const float d = tri_distance(items_[q], p, b);
+                        if (d < best || (d == best && (int32_t)items_[q] < h.triangle)) {
+                            best = d;
+                            h.triangle = (int32_t)items_[q];
+                            h.bary[0] = b[0], h.bary[1] = b[1], h.bary[2] = b[2];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    h.distance = std::sqrt(best);
+    return h;
+}
+
+}  // namespace detail
+}  // namespace pneuma::baker

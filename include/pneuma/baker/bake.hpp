@@ -1,0 +1,202 @@
+// Baking a breathing model onto one game character (`pneuma-bake bake`, docs/characters.md):
+// exact path for characters with the template's topology (Poisson solves of G_m on the
+// character's own triangles), transfer for any other mesh (skeleton or shape alignment, a
+// non-rigid fit of the template's torso, closest-point transfer with barycentric interpolation),
+// calibration of volume and chest share, pose mapping, then write_baked (sparsify, quantize,
+// level-of-detail order) and, optionally, glTF with morph targets.
+//
+// The bake reads the model through BreathingModelView, a narrow plain-data interface, so it does
+// not depend on how the model was learned or stored (.pnml): an adapter fills it from a learned
+// model (template mesh, its per-vertex fields U_m from BreathSCAPE's Poisson solve of G_m,
+// optionally the G_m themselves, the weight table and the breathing pose regression).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pneuma/baker/baked_writer.hpp"
+#include "pneuma/baker/character.hpp"
+#include "pneuma/baker/gltf_export.hpp"
+#include "pneuma/baker/status.hpp"
+
+namespace pneuma::baker {
+
+// Torso region labels per template triangle (same values as the .pnml format's PN_REGION_*).
+constexpr uint8_t kRegionNone = 0, kRegionChest = 1, kRegionStomach = 2;
+
+struct BreathingModelView {
+    std::string name = "model";  // for errors and the report (usually the .pnml path)
+    // Template mesh: closed, metres, Y up, +Z forward, feet at y ~ 0, in rest pose.
+    std::vector<float> vertices;      // V x 3
+    std::vector<uint32_t> triangles;  // T x 3, counter-clockwise seen from outside
+    std::vector<uint8_t> part;        // per triangle: index into part_names
+    std::vector<uint8_t> region;      // per triangle: kRegion*
+    std::vector<std::string> part_names;  // classified by name: head, hand, foot, arm, leg, else torso
+    std::vector<uint32_t> anchor;     // vertices whose centroid a Poisson solve keeps still (feet); may be empty
+
+    // Breathing components: displacement[m] = U_m on the template (V x 3, metres per unit
+    // weight). gradients[m] = G_m (T x 9, row-major 3x3 per triangle), optional: when present the
+    // exact path solves them on the character's own triangles.
+    uint32_t basis_count = 0;
+    std::vector<std::vector<float>> displacement;
+    std::vector<std::vector<float>> gradients;
+
+    // w_m(s, v) in the .pnb CUBIC_S_LINEAR_V layout: table[k][m][2] = {intercept, slope}.
+    uint32_t s_knots = 0;
+    float s_min = 0.f, s_max = 1.f, v_min = -1.f, v_max = 3.f;
+    std::vector<float> table;
+
+    // Breathing pose (paper eqs. 9-10), per canonical joint name (joint_map.hpp: "spine",
+    // "chest", "neck", "clavicle_l", "shoulder_l", ...): rotation vector = coef[g][0] + v coef[g][1]
+    // in the template's world frame. Mapped onto the character's joints by the bake.
+    std::vector<RawPoseJoint> pose;
+    float rest_volume_l = 0.f;
+    std::string provenance;  // copied into the asset metadata
+};
+
+// Checks sizes, indices, labels and finite values; errors name the model and the field.
+Status validate_model_view(const BreathingModelView& m);
+
+// w_m(s, v) with the runtime's interpolation (uniform Catmull-Rom over s, linear in v, clamped).
+void model_view_weights(const BreathingModelView& m, double s, double v, double* out);
+
+enum class BakePath { Auto, Exact, Transfer };
+enum class TableChoice { Auto, LinearV, Bicubic };
+
+struct BakeOptions {
+    BakePath path = BakePath::Auto;  // Auto: Exact when the character has the template's topology
+    std::string joint_map_path;      // user joint mapping (joint_map.hpp); empty: conventions only
+    bool use_skeleton = true;        // align and classify by the skin when its joints map
+    // Non-rigid fit of the template's torso onto the character: iterations (0 disables).
+    uint32_t fit_iterations = 4;
+    // Character vertices within transfer_full_m of the fitted template surface take its deltas
+    // fully; the weight falls smoothly to 0 at transfer_zero_m (clothes and loose geometry).
+    float transfer_full_m = 0.04f, transfer_zero_m = 0.12f;
+    // Laplacian smoothing passes over the transferred deltas on the character (vertices at the
+    // same position are welded, so UV seams do not tear); removes steps where body classes meet.
+    uint32_t smooth_iterations = 12;
+    // Calibration: volume change = v and chest share = s on the measurement surface.
+    bool calibrate = true;
+    uint32_t calibration_v_knots = 9;  // v grid over the control range
+    // CUBIC_S_LINEAR_V keeps pn_collapse available; Auto switches to BICUBIC when a linear-in-v
+    // table cannot hold the calibration within linear_table_tolerance (relative volume error).
+    TableChoice table = TableChoice::Auto;
+    float linear_table_tolerance = 0.01f;
+    // Sparsity and quantization (write_baked): a vertex is dropped when no basis moves it more
+    // than sparsity_tolerance_m over the control range; int16 storage is used when its error
+    // bound is at most quantization_tolerance_m, float32 otherwise.
+    float sparsity_tolerance_m = 1e-5f;
+    float quantization_tolerance_m = 2e-5f;
+    bool normals = true;  // normal delta bases (finite differences on the character)
+    bool pose = true;     // map the breathing pose onto the character's joints when it has a skin
+};
+
+// The fidelity numbers of one bake, over a grid of (s, v) on the control range.
+struct BakeReport {
+    std::string model, character;
+    std::string path;          // "exact" or "transfer"
+    std::string alignment;     // "skeleton" or "shape"
+    std::string joint_convention;
+    std::string measurement;   // "character" (own closed mesh) or "fitted template"
+    std::string table;         // "cubic_s_linear_v" or "bicubic"
+    uint32_t vertex_count = 0, affected_count = 0, basis_count = 0, pose_joints = 0;
+    uint32_t storage = 0;
+    float max_quantization_error_m = 0.f;
+    std::vector<float> lod_error_mm;        // per written basis (drop error of bases k..M-1)
+    double rest_volume_l = 0;               // measurement surface
+    double max_volume_error = 0;            // max |dV - v| / max(|v|, 0.5 L) over the grid
+    double max_chest_share_error = 0;       // max |chest share - s| over the grid, |v| >= 0.5 L
+    double max_extremity_motion_mm = 0;     // hands, feet, head of the character
+    double max_roughness_mm = 0;            // max |d_i - mean of neighbours| at (s, v_max), welded neighbours
+    double max_displacement_mm = 0;         // at (s, v_max), over s
+    double fit_rms_mm = 0;                  // fitted template torso to character surface
+    double seconds = 0;
+    std::vector<std::string> notes;
+    std::string json() const;
+    std::string text() const;
+};
+
+struct BakeResult {
+    RawBaked raw;               // what was written
+    std::vector<uint8_t> pnb;   // the .pnb image
+    std::vector<uint32_t> basis_order;  // written basis i = model component basis_order[i]
+    BakeReport report;
+    // Measurement surface used for calibration and the report: rest vertices, triangles,
+    // regions and per-basis deltas (the character itself on the exact path).
+    std::vector<float> measure_vertices;
+    std::vector<uint32_t> measure_triangles;
+    std::vector<uint8_t> measure_region;
+    std::vector<std::vector<float>> measure_deltas;
+    std::vector<uint8_t> vertex_class;  // per character vertex: BodyClass (below)
+};
+
+// Body classes of template parts and character vertices.
+enum class BodyClass : uint8_t { Torso, Head, Arm, Hand, Leg, Foot };
+BodyClass body_class_of_part(const std::string& part_name);
+const char* body_class_name(BodyClass c);
+
+// Bakes `model` onto `character`. Deterministic. Progress goes to `progress`.
+Status bake_character(const BreathingModelView& model, const Character& character, const BakeOptions& options,
+                      const Progress& progress, BakeResult& out);
+
+// Files for bake_to_files; empty paths are not written.
+struct BakeOutputs {
+    std::string pnb;          // required
+    std::string gltf;         // .glb or .gltf with morph targets
+    std::string report_json, report_text;
+    MorphTargetOptions morph;
+    GltfExportOptions gltf_options;
+    std::vector<BreathSample> clip;  // when not empty, the glTF gets a weights animation playing it
+};
+
+// Imports the character, bakes, and writes every output through write_file_atomic.
+Status bake_to_files(const BreathingModelView& model, const std::string& character_path, const ImportOptions& import_options,
+                     const BakeOptions& options, const BakeOutputs& outputs, const Progress& progress, BakeResult& out);
+
+// Reads a breathing clip as CSV lines "time_s,s,v" ('#' comments, optional header line).
+Status load_breath_csv(const std::string& path, std::vector<BreathSample>& out);
+
+// Volume (litres) enclosed by a closed triangle mesh, and the cone volume of one region's
+// triangles from `center` (their difference between two meshes is that region's volume change).
+double triangle_mesh_volume_l(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles);
+double triangle_region_volume_l(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles,
+                                const std::vector<uint8_t>& region, uint8_t which, const std::array<double, 3>& center);
+
+// Poisson solve of per-triangle matrices on a mesh: displacement u (V x 3) minimising
+// sum over triangle edges |u_j - u_i - G_t (x_j - x_i)|^2, each connected component holding the
+// centroid of its anchor vertices (or, without any, of its lowest 1% of vertices) still.
+class DisplacementPoisson {
+public:
+    DisplacementPoisson();
+    ~DisplacementPoisson();
+    DisplacementPoisson(const DisplacementPoisson&) = delete;
+    DisplacementPoisson& operator=(const DisplacementPoisson&) = delete;
+    Status init(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles, const std::vector<uint32_t>& anchor);
+    // gradients: T x 9 row-major, in double. out: V x 3.
+    void solve(const double* gradients, std::vector<double>& out) const;
+
+private:
+    struct Impl;
+    Impl* impl_ = nullptr;
+};
+
+// A deterministic synthetic breathing model on a procedural humanoid (torso, head, T-pose arms,
+// legs, hands and feet as closed parts), for tests, the samples and `bake --model synthetic`
+// until a learned model is available. Three components: chest expansion, belly push, lower-rib
+// flare; G_m are the per-triangle gradients of U_m. `segments` scales the tessellation.
+struct SyntheticModelOptions {
+    uint32_t segments = 24;     // around each tube
+    float torso_scale_x = 1.f, torso_scale_z = 1.f;  // shape variation
+    float arm_down_deg = 0.f;   // 0 = T-pose; rotates the arms down about the shoulders
+    bool pose = true;
+};
+BreathingModelView make_synthetic_model(const SyntheticModelOptions& options = {});
+
+// The template of `model` as a character (one primitive, normalised frame = file frame), for
+// exact-path bakes and tests.
+Character character_from_vertices(const std::string& name, const std::vector<float>& vertices,
+                                  const std::vector<uint32_t>& triangles);
+
+}  // namespace pneuma::baker

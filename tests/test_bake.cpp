@@ -1,0 +1,391 @@
+// The bake (bake.hpp): fidelity to the Poisson reference on the template, semantics (volume,
+// chest share, still extremities, smoothness) on every baked test character, determinism and
+// safe writes, real characters from ../shared/data when present.
+#include <doctest/doctest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "pneuma/baker/bake.hpp"
+#include "pneuma/baker/io.hpp"
+#include "pneuma/baker/preview.hpp"
+#include "pneuma/pneuma.h"
+
+using namespace pneuma::baker;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Tolerances the issue states (tests check them on every character).
+constexpr double kVolumeTol = 0.03;       // |dV - v| <= 3% of max(|v|, 0.5 L)
+constexpr double kChestTol = 0.03;        // |chest share - s|
+constexpr double kExtremityMm = 0.5;      // hands, feet, head
+// Smoothness: no vertex differs from the mean of its (welded) neighbours by more than this share
+// of the largest displacement, at v_max for s = 0 .. 1.
+// Coarse meshes (under 1,000 vertices, one ring of neighbours spans ~10 cm of torso) get 20%.
+constexpr double kRoughnessShare = 0.12, kRoughnessShareCoarse = 0.20;
+
+std::vector<uint8_t> vertex_classes(const BreathingModelView& m) {
+    std::vector<uint8_t> c(m.vertices.size() / 3, (uint8_t)BodyClass::Torso);
+    for (size_t t = 0; t < m.triangles.size() / 3; ++t) {
+        const BodyClass b = body_class_of_part(m.part_names[m.part[t]]);
+        if (b != BodyClass::Torso)
+            for (int k = 0; k < 3; ++k) c[m.triangles[t * 3 + k]] = (uint8_t)b;
+    }
+    return c;
+}
+
+void check_semantics(const BakeReport& r) {
+    INFO(r.text());
+    CHECK(r.max_volume_error <= kVolumeTol);
+    CHECK(r.max_chest_share_error <= kChestTol);
+    CHECK(r.max_extremity_motion_mm < kExtremityMm);
+    CHECK(r.max_roughness_mm <= (r.vertex_count < 1000 ? kRoughnessShareCoarse : kRoughnessShare) * r.max_displacement_mm);
+    CHECK(r.max_displacement_mm > 1.0);  // it does breathe
+}
+
+struct Loaded {
+    AlignedBytes bytes;
+    pn_baked b{};
+};
+void load(const std::vector<uint8_t>& pnb, Loaded& l) {
+    l.bytes = AlignedBytes(pnb.data(), pnb.size());
+    REQUIRE(pn_baked_load(l.bytes.data(), l.bytes.size(), &l.b) == PN_OK);
+}
+
+std::vector<float> runtime_delta(const pn_baked& b, float s, float v) {
+    const uint32_t N = pn_baked_vertex_count(&b), M = pn_baked_basis_count(&b);
+    std::vector<float> w(M + 1), d(size_t(N) * 3);
+    pn_weights(&b, s, v, w.data(), M + 1);
+    pn_eval_job job{};
+    job.baked = &b, job.weights = w.data(), job.k = M, job.out = d.data(), job.out_stride = 12, job.out_count = N;
+    REQUIRE(pn_evaluate(&job) == PN_OK);
+    return d;
+}
+
+// OBJ text of a mesh, scaled (file units per metre) and optionally Z up, with an extra group.
+std::string obj_text(const std::vector<float>& x, const std::vector<uint32_t>& tri, double units_per_m, bool z_up,
+                     const std::vector<float>* x2 = nullptr, const std::vector<uint32_t>* tri2 = nullptr) {
+    std::string s = "# test character\no body\n";
+    char line[128];
+    auto emit = [&](const std::vector<float>& p) {
+        for (size_t v = 0; v < p.size() / 3; ++v) {
+            double a = p[v * 3] * units_per_m, b = p[v * 3 + 1] * units_per_m, c = p[v * 3 + 2] * units_per_m;
+            if (z_up) {  // file: x, -z(forward is -y), y up
+                std::snprintf(line, sizeof line, "v %.7f %.7f %.7f\n", a, -c, b);
+            } else {
+                std::snprintf(line, sizeof line, "v %.7f %.7f %.7f\n", a, b, c);
+            }
+            s += line;
+        }
+    };
+    emit(x);
+    if (x2) emit(*x2);
+    for (size_t t = 0; t < tri.size(); t += 3) {
+        std::snprintf(line, sizeof line, "f %u %u %u\n", tri[t] + 1, tri[t + 1] + 1, tri[t + 2] + 1);
+        s += line;
+    }
+    if (x2) {
+        s += "o shirt\n";
+        const uint32_t off = (uint32_t)(x.size() / 3);
+        for (size_t t = 0; t < tri2->size(); t += 3) {
+            std::snprintf(line, sizeof line, "f %u %u %u\n", (*tri2)[t] + off + 1, (*tri2)[t + 1] + off + 1, (*tri2)[t + 2] + off + 1);
+            s += line;
+        }
+    }
+    return s;
+}
+
+// An open shirt 12 mm outside the torso (stomach and chest triangles of `m`).
+void make_shirt(const BreathingModelView& m, std::vector<float>& x, std::vector<uint32_t>& tri, std::vector<uint32_t>& src) {
+    const Character c = character_from_vertices("tmp", m.vertices, m.triangles);
+    std::vector<int> map(m.vertices.size() / 3, -1);
+    for (size_t t = 0; t < m.triangles.size() / 3; ++t) {
+        const std::string& p = m.part_names[m.part[t]];
+        if (p != "stomach" && p != "chest") continue;
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t v = m.triangles[t * 3 + k];
+            if (map[v] < 0) {
+                map[v] = (int)(x.size() / 3);
+                src.push_back(v);
+                for (int q = 0; q < 3; ++q) x.push_back(m.vertices[v * 3 + q] + 0.012f * c.normals[v * 3 + q]);
+            }
+            tri.push_back((uint32_t)map[v]);
+        }
+    }
+}
+
+std::string tmp_path(const std::string& name) { return (fs::temp_directory_path() / ("pneuma_bake_test_" + name)).string(); }
+
+std::vector<uint8_t> read_all(const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+TEST_CASE("bake: the synthetic model's G_m solve back to its fields U_m") {
+    const BreathingModelView m = make_synthetic_model();
+    REQUIRE(validate_model_view(m));
+    DisplacementPoisson P;
+    REQUIRE(P.init(m.vertices, m.triangles, m.anchor));
+    for (uint32_t c = 0; c < m.basis_count; ++c) {
+        std::vector<double> g(m.gradients[c].begin(), m.gradients[c].end()), u;
+        P.solve(g.data(), u);
+        double err = 0, mx = 0;
+        for (size_t i = 0; i < u.size(); ++i) err = std::max(err, std::fabs(u[i] - m.displacement[c][i])), mx = std::max(mx, (double)std::fabs(m.displacement[c][i]));
+        INFO("component " << c << " max |U| " << mx * 1e3 << " mm, error " << err * 1e3 << " mm");
+        CHECK(err < 1e-6);
+        CHECK(mx > 1e-3);
+    }
+}
+
+TEST_CASE("bake: fidelity on the template: runtime output equals the Poisson solve within 0.1 mm") {
+    const BreathingModelView m = make_synthetic_model();
+    const Character c = character_from_vertices("template", m.vertices, m.triangles);
+    BakeOptions o;
+    o.calibrate = false;  // compare against the model's own weights
+    BakeResult r;
+    REQUIRE(bake_character(m, c, o, {}, r));
+    CHECK(r.report.path == "exact");
+    Loaded l;
+    load(r.pnb, l);
+    DisplacementPoisson P;
+    REQUIRE(P.init(m.vertices, m.triangles, m.anchor));
+    const size_t T = m.triangles.size() / 3;
+    const uint32_t M = m.basis_count;
+    double worst = 0;
+    for (float s : {0.f, 0.2f, 0.5f, 0.8f, 1.f})
+        for (float v : {-1.f, -0.3f, 0.f, 0.7f, 1.5f, 3.f}) {
+            // Reference: one Poisson solve of sum_m w_m G_m with the asset's weights (raw order).
+            std::vector<float> w(M + 1);
+            pn_weights(&l.b, s, v, w.data(), M + 1);
+            std::vector<double> G(T * 9, 0.0), u;
+            for (uint32_t i = 0; i < M; ++i)
+                for (size_t k = 0; k < T * 9; ++k) G[k] += (double)w[i] * m.gradients[r.basis_order[i]][k];
+            P.solve(G.data(), u);
+            const std::vector<float> d = runtime_delta(l.b, s, v);
+            for (size_t k = 0; k < u.size(); ++k) worst = std::max(worst, std::fabs(u[k] - (double)d[k]));
+        }
+    MESSAGE("fidelity: max |runtime - Poisson| = " << worst * 1e3 << " mm (int16 bound " << r.report.max_quantization_error_m * 1e3
+                                                   << " mm per basis at unit weight)");
+    CHECK(worst < 1e-4);
+}
+
+TEST_CASE("bake: semantics on the template and on a shape-space body (exact path)") {
+    const BreathingModelView m = make_synthetic_model();
+    for (float scale : {1.f, 1.12f}) {
+        SyntheticModelOptions so;
+        so.torso_scale_x = scale;
+        so.torso_scale_z = 2.f - scale;
+        const BreathingModelView body = make_synthetic_model(so);
+        REQUIRE(body.triangles == m.triangles);
+        const Character c = character_from_vertices("body", body.vertices, body.triangles);
+        BakeResult r;
+        REQUIRE(bake_character(m, c, {}, {}, r));
+        CHECK(r.report.path == "exact");
+        check_semantics(r.report);
+    }
+}
+
+TEST_CASE("bake: transfer onto another topology (cm, Z up, A-pose, with a shirt), through OBJ import") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 36;
+    so.torso_scale_x = 1.08f;
+    so.arm_down_deg = 40.f;
+    const BreathingModelView body = make_synthetic_model(so);
+    std::vector<float> sx;
+    std::vector<uint32_t> st, ssrc;
+    make_shirt(body, sx, st, ssrc);
+    const std::string path = tmp_path("transfer.obj");
+    REQUIRE(write_file_atomic(path, obj_text(body.vertices, body.triangles, 100.0, true, &sx, &st)));
+    ImportOptions io;
+    io.up = Axis::PosZ;
+    io.forward = Axis::NegY;
+    Character c;
+    REQUIRE(import_character(path, io, c));
+    const uint32_t NB = (uint32_t)(body.vertices.size() / 3);
+    REQUIRE(c.vertex_count() == NB + sx.size() / 3);
+    CHECK(std::fabs(c.positions[1] - body.vertices[1]) < 1e-4);  // units and axes normalised
+
+    BakeResult r;
+    REQUIRE(bake_character(m, c, {}, {}, r));
+    CHECK(r.report.path == "transfer");
+    CHECK(r.report.alignment == "shape");
+    check_semantics(r.report);
+    // Ground truth classes of the character (from its own generation): hands, feet, head still.
+    const std::vector<uint8_t> cls = vertex_classes(body);
+    Loaded l;
+    load(r.pnb, l);
+    double still = 0, shirt_gap = 0, body_max = 0;
+    for (float s : {0.f, 0.5f, 1.f})
+        for (float v : {-1.f, 3.f}) {
+            const std::vector<float> d = runtime_delta(l.b, s, v);
+            for (uint32_t i = 0; i < NB; ++i) {
+                const double n = std::sqrt(d[i * 3] * d[i * 3] + d[i * 3 + 1] * d[i * 3 + 1] + d[i * 3 + 2] * d[i * 3 + 2]);
+                if (cls[i] == (uint8_t)BodyClass::Hand || cls[i] == (uint8_t)BodyClass::Foot || cls[i] == (uint8_t)BodyClass::Head)
+                    still = std::max(still, n);
+                body_max = std::max(body_max, n);
+            }
+            // The shirt follows the torso beneath it: each shirt vertex against the body vertex
+            // it was offset from.
+            for (size_t i = 0; i < ssrc.size(); ++i) {
+                double e = 0;
+                for (int k = 0; k < 3; ++k) {
+                    const double q = d[(NB + i) * 3 + k] - d[size_t(ssrc[i]) * 3 + k];
+                    e += q * q;
+                }
+                shirt_gap = std::max(shirt_gap, std::sqrt(e));
+            }
+        }
+    MESSAGE("transfer: max extremity motion " << still * 1e3 << " mm, max body motion " << body_max * 1e3 << " mm, fit rms "
+                                              << r.report.fit_rms_mm << " mm");
+    CHECK(still * 1e3 < kExtremityMm);
+    CHECK(body_max > 5e-3);
+    MESSAGE("shirt: max |shirt delta - body delta beneath| " << shirt_gap * 1e3 << " mm");
+    CHECK(shirt_gap < 0.25 * body_max);
+}
+
+TEST_CASE("bake: deterministic bytes and safe writes") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const std::string obj = tmp_path("det.obj"), out = tmp_path("det.pnb"), glb = tmp_path("det.glb");
+    REQUIRE(write_file_atomic(obj, obj_text(body.vertices, body.triangles, 1.0, false)));
+    BakeOutputs outs;
+    outs.pnb = out;
+    outs.gltf = glb;
+    outs.clip = {{0.f, 0.5f, 0.f}, {2.f, 0.5f, 1.f}, {4.f, 0.5f, 0.f}};
+    BakeResult r1, r2;
+    REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r1));
+    const std::vector<uint8_t> a = read_all(out), ga = read_all(glb);
+    REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r2));
+    CHECK(a == read_all(out));
+    CHECK(ga == read_all(glb));
+    CHECK(a == r1.pnb);
+    CHECK(r1.report.json() == r2.report.json());
+    // A failing bake (not a humanoid: a flat sheet) leaves the existing outputs untouched.
+    const std::string bad = tmp_path("sheet.obj");
+    REQUIRE(write_file_atomic(bad, std::string("v 0 0 0\nv 1 0 0\nv 0 0 1\nv 1 0 1\nf 1 2 3\nf 2 4 3\n")));
+    BakeResult r3;
+    const Status s = bake_to_files(m, bad, {}, {}, outs, {}, r3);
+    CHECK(!s);
+    MESSAGE("not humanoid: " << s.message());
+    CHECK(s.message().find("sheet") != std::string::npos);
+    CHECK(read_all(out) == a);
+    CHECK(read_all(glb) == ga);
+    fs::remove(obj), fs::remove(out), fs::remove(glb), fs::remove(bad);
+}
+
+TEST_CASE("bake: clear errors for unusable input") {
+    const BreathingModelView m = make_synthetic_model();
+    BakeResult r;
+    // Exact path forced on another topology.
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const Character c = character_from_vertices("other", body.vertices, body.triangles);
+    BakeOptions o;
+    o.path = BakePath::Exact;
+    Status s = bake_character(m, c, o, {}, r);
+    CHECK(!s);
+    CHECK(s.message().find("topology") != std::string::npos);
+    // A model with a broken field.
+    BreathingModelView bad = m;
+    bad.displacement[1].resize(5);
+    s = bake_character(bad, c, {}, {}, r);
+    CHECK(!s);
+    CHECK(s.message().find("displacement[1]") != std::string::npos);
+    // Cancelled through the progress callback.
+    Progress p;
+    p.fn = [](void*, float f, const char*) { return f < 0.3f; };
+    s = bake_character(m, c, {}, p, r);
+    CHECK(!s);
+    CHECK(s.message().find("cancelled") != std::string::npos);
+}
+
+TEST_CASE("bake: preview deforms the character exactly as the runtime") {
+    const BreathingModelView m = make_synthetic_model();
+    const std::string obj = tmp_path("prev.obj"), pnb = tmp_path("prev.pnb"), outp = tmp_path("prev_posed.obj");
+    REQUIRE(write_file_atomic(obj, obj_text(m.vertices, m.triangles, 1.0, false)));
+    BakeOutputs outs;
+    outs.pnb = pnb;
+    BakeResult r;
+    REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+    PreviewOptions po;
+    po.s = 0.3f, po.v = 2.f;
+    REQUIRE(preview_to_file(pnb, obj, outp, po));
+    Character posed, rest;
+    REQUIRE(import_character(outp, {}, posed));
+    REQUIRE(import_character(obj, {}, rest));
+    REQUIRE(posed.vertex_count() == rest.vertex_count());
+    Loaded l;
+    load(r.pnb, l);
+    const std::vector<float> d = runtime_delta(l.b, po.s, po.v);
+    double err = 0, mx = 0;
+    for (size_t i = 0; i < d.size(); ++i) {
+        err = std::max(err, std::fabs((double)posed.positions[i] - rest.positions[i] - d[i]));
+        mx = std::max(mx, (double)std::fabs(d[i]));
+    }
+    CHECK(mx > 1e-3);
+    CHECK(err < 1e-6);
+    fs::remove(obj), fs::remove(pnb), fs::remove(outp);
+}
+
+TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
+    const fs::path data = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data";
+    const fs::path alt = "/work/shared/data";
+    const fs::path root = fs::exists(data) ? data : alt;
+    if (!fs::exists(root / "characters")) {
+        MESSAGE("skipped: ../shared/data is absent");
+        return;
+    }
+    const BreathingModelView m = make_synthetic_model();
+    for (const char* name : {"characters/CesiumMan.glb", "characters/RiggedFigure.glb", "makehuman/3dobjs/base.obj"}) {
+        const fs::path p = root / name;
+        if (!fs::exists(p)) {
+            MESSAGE("skipped: " << p.string() << " is absent");
+            continue;
+        }
+        Character c;
+        REQUIRE(import_character(p.string(), {}, c));
+        if (std::string(name).find("makehuman") != std::string::npos) {
+            // The body proper (data/README.md): vertices 0-13379, group "body"; the rest are
+            // helpers (tights, joint markers, eyes) that are not part of the skin surface.
+            const CharacterPrimitive& prim = c.primitives.at(0);
+            const CharacterPrimitive::Group* body = nullptr;
+            for (const auto& g : prim.groups)
+                if (g.name == "body") body = &g;
+            REQUIRE(body);
+            std::vector<uint32_t> tri(c.indices.begin() + body->first_index, c.indices.begin() + body->first_index + body->index_count);
+            uint32_t nv = 0;
+            for (uint32_t i : tri) nv = std::max(nv, i + 1);
+            std::vector<float> x(c.positions.begin(), c.positions.begin() + size_t(nv) * 3);
+            c = character_from_vertices(p.string() + " (body)", x, tri);
+        }
+        BakeResult r;
+        const Status s = bake_character(m, c, {}, {}, r);
+        INFO(name << ": " << s.message());
+        REQUIRE(s);
+        MESSAGE(r.report.text());
+        CHECK(r.report.path == "transfer");
+        check_semantics(r.report);
+    }
+    // Not a humanoid: a skinned cylinder.
+    const fs::path cyl = root / "characters/RiggedSimple.glb";
+    if (fs::exists(cyl)) {
+        Character c;
+        REQUIRE(import_character(cyl.string(), {}, c));
+        BakeResult r;
+        const Status s = bake_character(m, c, {}, {}, r);
+        CHECK(!s);
+        MESSAGE("RiggedSimple: " << s.message());
+    }
+}
