@@ -56,3 +56,11 @@ target_compile_options(pneuma_header_check PRIVATE -Wall -Wextra -Werror)
 if(PNEUMA_BUILD_VULKAN)
   add_subdirectory(vulkan)
 endif()
+
+# glTF output through the Khronos glTF Validator (installed with npm by the script; skipped
+# when node/npm are missing or offline).
+if(PNEUMA_BUILD_BAKER)
+  add_test(NAME "tool: glTF output passes the Khronos glTF Validator"
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh $<TARGET_FILE:pneuma_tool_tests> ${CMAKE_BINARY_DIR}/npm)
+  set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

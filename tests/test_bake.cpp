@@ -4,6 +4,9 @@
 #include <doctest/doctest.h>
 
 #include <array>
+#include <cstdlib>
+#include <cstring>
+#include <nlohmann/json.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -387,5 +390,137 @@ TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
         const Status s = bake_character(m, c, {}, {}, r);
         CHECK(!s);
         MESSAGE("RiggedSimple: " << s.message());
+    }
+}
+
+namespace {
+
+// A GLB's JSON chunk and BIN chunk.
+struct Glb {
+    nlohmann::json json;
+    std::vector<uint8_t> bin;
+};
+bool parse_glb(const std::vector<uint8_t>& b, Glb& g) {
+    auto u32 = [&](size_t o) { uint32_t v; std::memcpy(&v, &b[o], 4); return v; };
+    if (b.size() < 20 || u32(0) != 0x46546C67u || u32(4) != 2 || u32(8) != b.size()) return false;
+    const uint32_t jl = u32(12);
+    if (u32(16) != 0x4E4F534Au || 20 + jl > b.size()) return false;
+    g.json = nlohmann::json::parse(b.begin() + 20, b.begin() + 20 + jl);
+    const size_t bo = 20 + jl;
+    if (bo + 8 <= b.size() && u32(bo + 4) == 0x004E4942u) g.bin.assign(b.begin() + bo + 8, b.begin() + bo + 8 + u32(bo));
+    return true;
+}
+std::vector<float> accessor_floats(const Glb& g, int a) {
+    const auto& acc = g.json["accessors"][a];
+    const auto& bv = g.json["bufferViews"][acc["bufferView"].get<int>()];
+    const size_t comps = acc["type"] == "SCALAR" ? 1 : acc["type"] == "VEC2" ? 2 : acc["type"] == "VEC3" ? 3 : acc["type"] == "VEC4" ? 4 : 16;
+    const size_t n = acc["count"].get<size_t>() * comps;
+    const size_t off = bv.value("byteOffset", 0) + acc.value("byteOffset", 0);
+    std::vector<float> out(n);
+    std::memcpy(out.data(), g.bin.data() + off, n * 4);
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
+    const BreathingModelView m = make_synthetic_model();
+    const char* env = std::getenv("PNEUMA_GLTF_OUT");  // the validator script collects the files here
+    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path() / "pneuma_bake_test_gltf";
+    fs::create_directories(dir);
+    const std::string obj = (dir / "template.obj").string();
+    REQUIRE(write_file_atomic(obj, obj_text(m.vertices, m.triangles, 1.0, false)));
+    std::vector<BreathSample> clip;
+    for (int i = 0; i <= 40; ++i) clip.push_back({0.1f * i, 0.5f + 0.4f * std::sin(0.3f * i), 1.5f - 1.5f * std::cos(0.6f * i)});
+
+    SUBCASE("bases, GLB") {
+        BakeOutputs outs;
+        outs.pnb = (dir / "template.pnb").string();
+        outs.gltf = (dir / "template_breathing.glb").string();
+        outs.clip = clip;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+        Glb g;
+        REQUIRE(parse_glb(read_all(outs.gltf), g));
+        const auto& prim = g.json["meshes"][0]["primitives"][0];
+        REQUIRE(prim["targets"].size() == m.basis_count);
+        CHECK(g.json["meshes"][0]["weights"].size() == m.basis_count);
+        const auto& an = g.json["animations"][0];
+        CHECK(an["channels"][0]["target"]["path"] == "weights");
+        const std::vector<float> times = accessor_floats(g, an["samplers"][0]["input"].get<int>());
+        const std::vector<float> w = accessor_floats(g, an["samplers"][0]["output"].get<int>());
+        REQUIRE(times.size() == clip.size());
+        REQUIRE(w.size() == clip.size() * m.basis_count);
+        // Positions + sum_m w_m target_m at frame 7 equal the runtime's output there.
+        Loaded l;
+        load(r.pnb, l);
+        const std::vector<float> ref = runtime_delta(l.b, clip[7].s, clip[7].v);
+        const std::vector<float> pos = accessor_floats(g, prim["attributes"]["POSITION"].get<int>());
+        std::vector<float> x = pos;
+        for (uint32_t t = 0; t < m.basis_count; ++t) {
+            const std::vector<float> d = accessor_floats(g, prim["targets"][t]["POSITION"].get<int>());
+            for (size_t i = 0; i < x.size(); ++i) x[i] += w[7 * m.basis_count + t] * d[i];
+        }
+        double err = 0;
+        for (size_t i = 0; i < x.size(); ++i) err = std::max(err, std::fabs((double)x[i] - m.vertices[i] - ref[i]));
+        CHECK(err < 1e-6);
+        // And it imports back as the same character.
+        Character back;
+        REQUIRE(import_character(outs.gltf, {}, back));
+        REQUIRE(back.vertex_count() == m.vertices.size() / 3);
+        for (size_t i = 0; i < back.positions.size(); ++i) REQUIRE(std::fabs(back.positions[i] - m.vertices[i]) < 1e-6);
+    }
+    SUBCASE("collapsed for a fixed s, .gltf") {
+        BakeOutputs outs;
+        outs.pnb = (dir / "template_linear.pnb").string();
+        outs.gltf = (dir / "template_collapsed.gltf").string();
+        outs.morph.mode = MorphMode::Collapsed;
+        outs.morph.s = 0.3f;
+        outs.clip = clip;
+        BakeOptions o;
+        o.table = TableChoice::LinearV;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, obj, {}, o, outs, {}, r));
+        CHECK(r.report.table == "cubic_s_linear_v");
+        const std::vector<uint8_t> text = read_all(outs.gltf);
+        const auto j = nlohmann::json::parse(text.begin(), text.end());
+        CHECK(j["meshes"][0]["primitives"][0]["targets"].size() == 2);
+        CHECK(j["meshes"][0]["extras"]["targetNames"][1] == "breath_per_litre");
+        // Collapsing needs a linear-in-v table.
+        BakeOptions ob;
+        ob.table = TableChoice::Bicubic;
+        outs.gltf = (dir / "refused.gltf").string();
+        const Status s = bake_to_files(m, obj, {}, ob, outs, {}, r);
+        CHECK(!s);
+        CHECK(!fs::exists(outs.gltf));
+    }
+    SUBCASE("a skinned real character keeps its hierarchy and skin (skipped without ../shared/data)") {
+        const fs::path cesium = "/work/shared/data/characters/CesiumMan.glb";
+        const fs::path rel = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data" / "characters" / "CesiumMan.glb";
+        const fs::path src = fs::exists(rel) ? rel : cesium;
+        if (!fs::exists(src)) {
+            MESSAGE("skipped: CesiumMan.glb is absent");
+            return;
+        }
+        BakeOutputs outs;
+        outs.pnb = (dir / "cesium.pnb").string();
+        outs.gltf = (dir / "cesium_breathing.glb").string();
+        outs.clip = clip;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, src.string(), {}, {}, outs, {}, r));
+        Glb g;
+        REQUIRE(parse_glb(read_all(outs.gltf), g));
+        CHECK(g.json["skins"].size() == 1);
+        Character a, b;
+        REQUIRE(import_character(src.string(), {}, a));
+        REQUIRE(import_character(outs.gltf, {}, b));
+        REQUIRE(a.vertex_count() == b.vertex_count());
+        double err = 0;
+        for (size_t i = 0; i < a.positions.size(); ++i) err = std::max(err, (double)std::fabs(a.positions[i] - b.positions[i]));
+        CHECK(err < 1e-5);
+        // The preview writes the posed character as GLB too.
+        PreviewOptions po;
+        po.v = 2.f;
+        REQUIRE(preview_to_file(outs.pnb, src.string(), (dir / "cesium_preview.glb").string(), po));
     }
 }
