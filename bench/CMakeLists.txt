@@ -12,3 +12,9 @@ if(PNEUMA_BUILD_VULKAN)
   target_link_libraries(pneuma_bench_vulkan PRIVATE pneuma::vulkan pneuma_vulkan_volk pneuma::baker_core benchmark::benchmark_main)
   target_compile_options(pneuma_bench_vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
 endif()
+
+# Bake speed (a 50,000-vertex character, target < 60 s): a timed program, not Google Benchmark.
+if(PNEUMA_BUILD_BAKER)
+  add_executable(pneuma_bench_bake bench_bake.cpp)
+  target_link_libraries(pneuma_bench_bake PRIVATE pneuma::baker)
+endif()
