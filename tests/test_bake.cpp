@@ -715,3 +715,66 @@ TEST_CASE("bake: unnamed joints with a user joint mapping file") {
     check_semantics(r.report);
     fs::remove(path), fs::remove(map);
 }
+
+namespace {
+struct CliRun {
+    int code;
+    std::string out;
+};
+CliRun cli(const std::string& args) {
+    const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " " + args + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    REQUIRE(p);
+    CliRun r{0, {}};
+    char buf[4096];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+    const int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+}  // namespace
+
+TEST_CASE("pneuma-bake bake and preview on the command line") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const std::string obj = tmp_path("cli.obj"), pnb = tmp_path("cli.pnb"), glb = tmp_path("cli.glb"), csv = tmp_path("cli.csv"),
+                      rep = tmp_path("cli_report"), posed = tmp_path("cli_posed.glb");
+    REQUIRE(write_file_atomic(obj, obj_text(body.vertices, body.triangles, 1.0, false)));
+    REQUIRE(write_file_atomic(csv, std::string("time_s,s,v\n0,0.5,0\n1.5,0.5,1.2\n3,0.5,0\n")));
+    CliRun r = cli("bake --model synthetic --character " + obj + " --out " + pnb + " --gltf " + glb + " --clip " + csv + " --report " + rep);
+    INFO(r.out);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("100%") != std::string::npos);  // progress bar on stderr
+    CHECK(fs::exists(pnb));
+    CHECK(fs::exists(glb));
+    const std::vector<uint8_t> js = read_all(rep + ".json");
+    const auto j = nlohmann::json::parse(js.begin(), js.end());
+    CHECK(j["path"] == "transfer");
+    CHECK(j["fidelity"]["max_volume_error"].get<double>() <= kVolumeTol);
+    CHECK(fs::exists(rep + ".txt"));
+    r = cli("info " + pnb);
+    CHECK(r.code == 0);
+    CHECK(r.out.find("\"basis_count\": 3") != std::string::npos);
+    r = cli("preview --asset " + pnb + " --character " + obj + " --s 0.2 --v 2.5 --out " + posed);
+    CHECK(r.code == 0);
+    Character pc;
+    REQUIRE(import_character(posed, {}, pc));
+    CHECK(pc.vertex_count() == body.vertices.size() / 3);
+    // Errors: a learned model file (reader not in this build), a bad clip line, wrong asset.
+    r = cli("bake --model some.pnml --character " + obj + " --out " + pnb);
+    CHECK(r.code == 1);
+    CHECK(r.out.find("some.pnml") != std::string::npos);
+    REQUIRE(write_file_atomic(csv, std::string("0,0.5,0\n1,zero,1\n")));
+    r = cli("bake --model synthetic --character " + obj + " --out " + pnb + " --clip " + csv);
+    CHECK(r.code == 1);
+    CHECK(r.out.find(csv + ":2") != std::string::npos);
+    r = cli("preview --asset " + pnb + " --character " + tmp_path("nope.obj") + " --out " + posed);
+    CHECK(r.code == 1);
+    r = cli("bake --model synthetic --frobnicate 1");
+    CHECK(r.code == 1);
+    CHECK(r.out.find("unknown option --frobnicate") != std::string::npos);
+    for (const std::string& f : {obj, pnb, glb, csv, rep + ".json", rep + ".txt", posed}) fs::remove(f);
+}
