@@ -7,6 +7,9 @@ pkgs=(build-essential cmake ninja-build pkg-config clang libclang-rt-14-dev
       libeigen3-dev libvulkan-dev glslc glslang-tools spirv-tools mesa-vulkan-drivers vulkan-tools
       vulkan-validationlayers libvulkan-volk-dev)
 if [[ "${1:-}" == "--cross" ]]; then pkgs+=(g++-aarch64-linux-gnu qemu-user-static); fi
+# node + npm for the Khronos glTF Validator test (scripts/validate-gltf.sh); a node that already
+# brings its own npm (e.g. NodeSource's nodejs) is kept as it is.
+if ! command -v npm >/dev/null 2>&1; then pkgs+=(nodejs npm); fi
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
