@@ -344,8 +344,7 @@ TEST_CASE("bake: preview deforms the character exactly as the runtime") {
 
 TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
     const fs::path data = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data";
-    const fs::path alt = "/work/shared/data";
-    const fs::path root = fs::exists(data) ? data : alt;
+    const fs::path root = data;
     if (!fs::exists(root / "characters")) {
         MESSAGE("skipped: ../shared/data is absent");
         return;
@@ -495,9 +494,7 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         CHECK(!fs::exists(outs.gltf));
     }
     SUBCASE("a skinned real character keeps its hierarchy and skin (skipped without ../shared/data)") {
-        const fs::path cesium = "/work/shared/data/characters/CesiumMan.glb";
-        const fs::path rel = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data" / "characters" / "CesiumMan.glb";
-        const fs::path src = fs::exists(rel) ? rel : cesium;
+        const fs::path src = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data" / "characters" / "CesiumMan.glb";
         if (!fs::exists(src)) {
             MESSAGE("skipped: CesiumMan.glb is absent");
             return;
