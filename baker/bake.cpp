@@ -233,6 +233,27 @@ std::vector<std::vector<uint32_t>> welded_neighbours(const std::vector<float>& x
     return nb;  // indexed by welded representative
 }
 
+// Whether a triangle mesh is closed and consistently oriented once vertices at the same position
+// are welded: every directed edge appears once and its reverse once.
+bool closed_after_weld(const std::vector<float>& x, const std::vector<uint32_t>& tri) {
+    std::vector<uint32_t> weld;
+    welded_neighbours(x, tri, weld);
+    std::vector<std::pair<uint32_t, uint32_t>> e;
+    e.reserve(tri.size());
+    for (size_t t = 0; t + 2 < tri.size(); t += 3)
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t a = weld[tri[t + k]], b = weld[tri[t + (k + 1) % 3]];
+            if (a == b) return false;
+            e.emplace_back(a, b);
+        }
+    std::sort(e.begin(), e.end());
+    for (size_t i = 0; i < e.size(); ++i) {
+        if (i + 1 < e.size() && e[i] == e[i + 1]) return false;
+        if (!std::binary_search(e.begin(), e.end(), std::make_pair(e[i].second, e[i].first))) return false;
+    }
+    return !e.empty();
+}
+
 struct Surface {
     std::vector<float> x;
     std::vector<uint32_t> tri;
@@ -269,6 +290,23 @@ Measure measure(const Surface& s, const std::vector<double>& w, const std::array
     r.dv = triangle_mesh_volume_l(tmp, s.tri) - v0;
     r.chest = triangle_region_volume_l(tmp, s.tri, s.region, kRegionChest, c) - c0;
     return r;
+}
+
+// Linearised volume and chest responses of each basis at unit weight (central differences).
+void linear_response(const Surface& S, std::vector<double>& gV, std::vector<double>& gC) {
+    const size_t M = S.d.size();
+    const std::array<double, 3> centre = torso_center(S);
+    const double v0 = triangle_mesh_volume_l(S.x, S.tri), c0 = triangle_region_volume_l(S.x, S.tri, S.region, kRegionChest, centre);
+    std::vector<float> tmp;
+    gV.assign(M, 0), gC.assign(M, 0);
+    for (size_t m = 0; m < M; ++m) {
+        std::vector<double> w(M, 0.0);
+        w[m] = 1e-2;
+        const Measure a = measure(S, w, centre, v0, c0, tmp);
+        w[m] = -1e-2;
+        const Measure b = measure(S, w, centre, v0, c0, tmp);
+        gV[m] = (a.dv - b.dv) / 2e-2, gC[m] = (a.chest - b.chest) / 2e-2;
+    }
 }
 
 // Calibrated weights at (s, v): w = lambda * w0 + mu * d (or, when w0 vanishes, alpha * g + mu * d
@@ -651,6 +689,54 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                 // A still vertex stays exactly still (sparsity) when the smoothing barely reaches it.
                 for (float& x : d)
                     if (std::fabs(x) < 1e-7f) x = 0.f;
+            }
+        }
+        // Measure on the character itself when its surface is closed: torso regions from the
+        // fitted template's triangle nearest to each character triangle's centroid.
+        if (o.measure_on_closed_character && closed_after_weld(ch.positions, ch.indices)) {
+            Surface C;
+            C.x = ch.positions;
+            C.tri = ch.indices;
+            C.region.assign(ch.triangle_count(), kRegionNone);
+            bool chest = false, stomach = false;
+            for (uint32_t t = 0; t < ch.triangle_count(); ++t) {
+                float c[3] = {0, 0, 0};
+                for (int k = 0; k < 3; ++k)
+                    for (int d = 0; d < 3; ++d) c[d] += ch.positions[size_t(ch.indices[t * 3 + k]) * 3 + d] / 3.f;
+                const ClosestHit h = all.closest(c);
+                if (h.triangle >= 0) C.region[t] = S.region[h.triangle];
+                chest |= C.region[t] == kRegionChest, stomach |= C.region[t] == kRegionStomach;
+            }
+            C.d = deltas;
+            if (chest && stomach && triangle_mesh_volume_l(C.x, C.tri) > 0) {
+                // Use it only when the transfer kept each basis's volume and chest response
+                // (within a factor 2 of the fitted template's): a character whose torso the
+                // template did not fit well is calibrated on the template instead.
+                std::vector<double> tv, tc, cv, cc;
+                linear_response(S, tv, tc);
+                linear_response(C, cv, cc);
+                double scale = 0;
+                for (uint32_t m = 0; m < M; ++m) scale = std::max({scale, std::fabs(tv[m]), std::fabs(tc[m])});
+                bool kept = scale > 0;
+                for (uint32_t m = 0; m < M && kept; ++m)
+                    for (auto [a, b] : {std::pair{tv[m], cv[m]}, std::pair{tc[m], cc[m]}}) {
+                        if (std::fabs(a) < 0.05 * scale && std::fabs(b) < 0.1 * scale) continue;  // negligible either way
+                        if (!(a * b > 0) || std::fabs(b / a) > 2.0 || std::fabs(b / a) < 0.5) kept = false;
+                    }
+                if (kept) {
+                    S = std::move(C);
+                    rep.measurement = "character";
+                } else {
+                    std::string ratios;
+                    char b[96];
+                    for (uint32_t m = 0; m < M; ++m) {
+                        std::snprintf(b, sizeof b, "%s%.2f/%.2f", m ? ", " : "", tv[m] != 0 ? cv[m] / tv[m] : 0.0, tc[m] != 0 ? cc[m] / tc[m] : 0.0);
+                        ratios += b;
+                    }
+                    rep.notes.push_back("the character is closed but the transferred bases change its volume differently from the "
+                                        "fitted template's (volume/chest response ratios per basis: " + ratios +
+                                        "); calibrated on the fitted template");
+                }
             }
         }
     }

@@ -253,6 +253,18 @@ TEST_CASE("bake: transfer onto another topology (cm, Z up, A-pose, with a shirt)
     CHECK(body_max > 5e-3);
     MESSAGE("shirt: max |shirt delta - body delta beneath| " << shirt_gap * 1e3 << " mm");
     CHECK(shirt_gap < 0.25 * body_max);
+    CHECK(r.report.measurement == "fitted template");  // the shirt is open
+
+    // Without the shirt the character is closed: volume and chest share are calibrated and
+    // measured on its own surface.
+    REQUIRE(write_file_atomic(path, obj_text(body.vertices, body.triangles, 100.0, true)));
+    Character closed;
+    REQUIRE(import_character(path, io, closed));
+    BakeResult rc;
+    REQUIRE(bake_character(m, closed, {}, {}, rc));
+    CHECK(rc.report.measurement == "character");
+    check_semantics(rc.report);
+    fs::remove(path);
 }
 
 TEST_CASE("bake: deterministic bytes and safe writes") {
@@ -378,6 +390,7 @@ TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
         REQUIRE(s);
         MESSAGE(r.report.text());
         CHECK(r.report.path == "transfer");
+        if (std::string(name).find("makehuman") != std::string::npos) CHECK(r.report.measurement == "character");  // closed body
         check_semantics(r.report);
     }
     // Not a humanoid: a skinned cylinder.

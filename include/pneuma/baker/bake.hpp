@@ -77,6 +77,9 @@ struct BakeOptions {
     // Laplacian smoothing passes over the transferred deltas on the character (vertices at the
     // same position are welded, so UV seams do not tear); removes steps where body classes meet.
     uint32_t smooth_iterations = 12;
+    // Measurement surface of the transfer path: the character itself when its mesh is closed
+    // (after welding vertices at the same position), else the fitted (closed) template.
+    bool measure_on_closed_character = true;
     // Calibration: volume change = v and chest share = s on the measurement surface.
     bool calibrate = true;
     uint32_t calibration_v_knots = 9;  // v grid over the control range
