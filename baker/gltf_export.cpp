@@ -16,6 +16,9 @@
 #include "pneuma/baker/io.hpp"
 #include "tinygltf_include.hpp"
 
+#include <draco/compression/encode.h>
+#include <draco/mesh/mesh.h>
+
 namespace pneuma::baker {
 
 using namespace detail;
@@ -69,6 +72,25 @@ struct Builder {
         model.accessors.push_back(a);
         return (int)model.accessors.size() - 1;
     }
+    // An accessor whose data lives in a Draco-compressed bufferView (no bufferView of its own).
+    int declared(size_t count, int type, int component, const std::vector<float>* minmax_of, int comps) {
+        tinygltf::Accessor a;
+        a.bufferView = -1;
+        a.componentType = component;
+        a.count = count;
+        a.type = type;
+        if (minmax_of && count > 0) {
+            a.minValues.assign(comps, INFINITY);
+            a.maxValues.assign(comps, -INFINITY);
+            for (size_t i = 0; i < count; ++i)
+                for (int k = 0; k < comps; ++k) {
+                    a.minValues[k] = std::min(a.minValues[k], (double)(*minmax_of)[i * comps + k]);
+                    a.maxValues[k] = std::max(a.maxValues[k], (double)(*minmax_of)[i * comps + k]);
+                }
+        }
+        model.accessors.push_back(a);
+        return (int)model.accessors.size() - 1;
+    }
     int u32(const std::vector<uint32_t>& v) {
         tinygltf::Accessor a;
         a.bufferView = view(v.data(), v.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
@@ -95,6 +117,43 @@ Vec3 normal_to_mesh(const Mat3& L, const Vec3& n) {
     return len > 0 ? Vec3{m[0] / len, m[1] / len, m[2] / len} : Vec3{0, 1, 0};
 }
 
+// Encodes one primitive with Draco's sequential method (it keeps the vertex order, so morph
+// targets, which stay plain accessors, line up with the decoded vertices). Returns the unique ids
+// of the attributes in `ids` (POSITION, NORMAL, TEXCOORD_0, JOINTS_0, WEIGHTS_0; -1 absent).
+Status draco_encode(const std::vector<float>& pos, const std::vector<float>& nrm, const std::vector<float>& uv,
+                    const std::vector<uint16_t>& joints, const std::vector<float>& weights, const std::vector<uint32_t>& idx,
+                    const GltfExportOptions& o, std::vector<uint8_t>& out, int ids[5]) {
+    const size_t n = pos.size() / 3;
+    draco::Mesh mesh;
+    mesh.set_num_points((uint32_t)n);
+    for (size_t t = 0; t + 2 < idx.size(); t += 3)
+        mesh.AddFace({draco::PointIndex(idx[t]), draco::PointIndex(idx[t + 1]), draco::PointIndex(idx[t + 2])});
+    auto add = [&](draco::GeometryAttribute::Type type, draco::DataType dt, int comps, const void* data, size_t elem_bytes) {
+        draco::GeometryAttribute ga;
+        ga.Init(type, nullptr, (uint8_t)comps, dt, false, (int64_t)elem_bytes, 0);
+        const int id = mesh.AddAttribute(ga, true, (uint32_t)n);
+        for (size_t i = 0; i < n; ++i)
+            mesh.attribute(id)->SetAttributeValue(draco::AttributeValueIndex((uint32_t)i), (const uint8_t*)data + i * elem_bytes);
+        return (int)mesh.attribute(id)->unique_id();
+    };
+    for (int k = 0; k < 5; ++k) ids[k] = -1;
+    ids[0] = add(draco::GeometryAttribute::POSITION, draco::DT_FLOAT32, 3, pos.data(), 12);
+    if (!nrm.empty()) ids[1] = add(draco::GeometryAttribute::NORMAL, draco::DT_FLOAT32, 3, nrm.data(), 12);
+    if (!uv.empty()) ids[2] = add(draco::GeometryAttribute::TEX_COORD, draco::DT_FLOAT32, 2, uv.data(), 8);
+    if (!joints.empty()) ids[3] = add(draco::GeometryAttribute::GENERIC, draco::DT_UINT16, 4, joints.data(), 8);
+    if (!weights.empty()) ids[4] = add(draco::GeometryAttribute::GENERIC, draco::DT_FLOAT32, 4, weights.data(), 16);
+    draco::Encoder enc;
+    enc.SetEncodingMethod(draco::MESH_SEQUENTIAL_ENCODING);
+    if (o.draco_position_bits > 0) enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, o.draco_position_bits);
+    if (o.draco_normal_bits > 0) enc.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, o.draco_normal_bits);
+    if (o.draco_texcoord_bits > 0) enc.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, o.draco_texcoord_bits);
+    draco::EncoderBuffer buf;
+    const draco::Status st = enc.EncodeMeshToBuffer(mesh, &buf);
+    if (!st.ok()) return Status::error(std::string("Draco encoding failed: ") + st.error_msg());
+    out.assign(buf.data(), buf.data() + buf.size());
+    return {};
+}
+
 }  // namespace
 
 Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& options, std::vector<uint8_t>& out) {
@@ -103,8 +162,8 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
     const Character& c = *scene.character;
     const uint32_t N = c.vertex_count();
     const std::string at = "glTF export of " + c.source;
-    if (options.draco)
-        return Status::error(at + ": Draco compression of the output is not implemented yet (write without --draco)");
+    for (int bits : {options.draco_position_bits, options.draco_normal_bits, options.draco_texcoord_bits})
+        if (bits < 0 || bits > 30) return Status::error(at + ": Draco quantization bits must be 0 (lossless) .. 30");
     if (options.sparse_targets) return Status::error(at + ": sparse morph targets are not implemented yet");
     if (c.to_normalised.size() != size_t(N) * 9 || c.source_positions.size() != size_t(N) * 3 ||
         c.source_normals.size() != size_t(N) * 3)
@@ -207,6 +266,40 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
         }
         tinygltf::Primitive p;
         p.mode = TINYGLTF_MODE_TRIANGLES;
+        if (options.draco) {
+            std::vector<float> duv, dw;
+            std::vector<uint16_t> dj;
+            if (cp.has_texcoords) duv.assign(c.texcoords.begin() + size_t(f) * 2, c.texcoords.begin() + size_t(f + n) * 2);
+            if (cp.has_skin) {
+                dj.assign(c.joints.begin() + size_t(f) * 4, c.joints.begin() + size_t(f + n) * 4);
+                dw.assign(c.weights.begin() + size_t(f) * 4, c.weights.begin() + size_t(f + n) * 4);
+            }
+            std::vector<uint32_t> didx(c.indices.begin() + cp.first_index, c.indices.begin() + cp.first_index + cp.index_count);
+            for (uint32_t& x : didx) x -= f;
+            std::vector<uint8_t> enc;
+            int ids[5];
+            if (Status s = draco_encode(pos, nrm, duv, dj, dw, didx, options, enc, ids); !s) return Status::error(at + ": " + cp.name + ": " + s.message());
+            const int view = b.view(enc.data(), enc.size(), 0);
+            tinygltf::Value::Object attrs;
+            p.attributes["POSITION"] = b.declared(n, TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT, &pos, 3);
+            attrs["POSITION"] = tinygltf::Value(ids[0]);
+            p.attributes["NORMAL"] = b.declared(n, TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT, nullptr, 3);
+            attrs["NORMAL"] = tinygltf::Value(ids[1]);
+            if (ids[2] >= 0) {
+                p.attributes["TEXCOORD_0"] = b.declared(n, TINYGLTF_TYPE_VEC2, TINYGLTF_COMPONENT_TYPE_FLOAT, nullptr, 2);
+                attrs["TEXCOORD_0"] = tinygltf::Value(ids[2]);
+            }
+            if (ids[3] >= 0) {
+                p.attributes["JOINTS_0"] = b.declared(n, TINYGLTF_TYPE_VEC4, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, nullptr, 4);
+                attrs["JOINTS_0"] = tinygltf::Value(ids[3]);
+                p.attributes["WEIGHTS_0"] = b.declared(n, TINYGLTF_TYPE_VEC4, TINYGLTF_COMPONENT_TYPE_FLOAT, nullptr, 4);
+                attrs["WEIGHTS_0"] = tinygltf::Value(ids[4]);
+            }
+            p.indices = b.declared(didx.size(), TINYGLTF_TYPE_SCALAR, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, nullptr, 1);
+            p.extensions["KHR_draco_mesh_compression"] =
+                tinygltf::Value(tinygltf::Value::Object{{"bufferView", tinygltf::Value(view)}, {"attributes", tinygltf::Value(attrs)}});
+        }
+        if (!options.draco) {
         p.attributes["POSITION"] = b.floats(pos, 3, TINYGLTF_TYPE_VEC3, true, TINYGLTF_TARGET_ARRAY_BUFFER);
         p.attributes["NORMAL"] = b.floats(nrm, 3, TINYGLTF_TYPE_VEC3, false, TINYGLTF_TARGET_ARRAY_BUFFER);
         if (cp.has_texcoords) {
@@ -222,6 +315,7 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
         std::vector<uint32_t> idx(c.indices.begin() + cp.first_index, c.indices.begin() + cp.first_index + cp.index_count);
         for (uint32_t& x : idx) x -= f;
         p.indices = b.u32(idx);
+        }
         for (size_t t = 0; t < T; ++t) {
             std::vector<float> d(size_t(n) * 3), dn;
             for (uint32_t i = 0; i < n; ++i) {
@@ -266,6 +360,10 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
         model.animations.push_back(a);
     }
 
+    if (options.draco) {
+        model.extensionsUsed.push_back("KHR_draco_mesh_compression");
+        model.extensionsRequired.push_back("KHR_draco_mesh_compression");
+    }
     tinygltf::Scene sc;
     sc.name = "scene";
     sc.nodes = synthetic_root ? std::vector<int>{0} : c.scene_roots;

@@ -482,6 +482,44 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         REQUIRE(back.vertex_count() == m.vertices.size() / 3);
         for (size_t i = 0; i < back.positions.size(); ++i) REQUIRE(std::fabs(back.positions[i] - m.vertices[i]) < 1e-6);
     }
+    SUBCASE("Draco compressed GLB: attributes decode in the original vertex order, targets stay plain") {
+        BakeOutputs outs;
+        outs.pnb = (dir / "template_draco.pnb").string();
+        outs.gltf = (dir / "template_draco.glb").string();
+        outs.gltf_options.draco = true;
+        outs.clip = clip;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+        Glb g;
+        REQUIRE(parse_glb(read_all(outs.gltf), g));
+        const auto& prim = g.json["meshes"][0]["primitives"][0];
+        CHECK(prim["extensions"].contains("KHR_draco_mesh_compression"));
+        CHECK(!g.json["accessors"][prim["attributes"]["POSITION"].get<int>()].contains("bufferView"));
+        REQUIRE(prim["targets"].size() == m.basis_count);
+        const std::vector<float> d0 = accessor_floats(g, prim["targets"][0]["POSITION"].get<int>());
+        MESSAGE("GLB with Draco: " << read_all(outs.gltf).size() << " bytes (morph targets stay uncompressed)");
+        // Our importer decodes it: same vertices in the same order, within 16-bit quantization.
+        Character back;
+        REQUIRE(import_character(outs.gltf, {}, back));
+        REQUIRE(back.vertex_count() == m.vertices.size() / 3);
+        double err = 0;
+        for (size_t i = 0; i < back.positions.size(); ++i) err = std::max(err, (double)std::fabs(back.positions[i] - m.vertices[i]));
+        MESSAGE("Draco round trip: max position error " << err * 1e3 << " mm");
+        CHECK(err < 1e-4);
+        CHECK(back.indices == m.triangles);
+        // The first target is the runtime's first basis, vertex for vertex.
+        Loaded l;
+        load(r.pnb, l);
+        std::vector<float> w(m.basis_count + 1, 0.f), one(m.vertices.size());
+        w[0] = 1.f;
+        pn_eval_job job{};
+        job.baked = &l.b, job.weights = w.data(), job.k = 1, job.out = one.data(), job.out_stride = 12, job.out_count = (uint32_t)(one.size() / 3);
+        REQUIRE(pn_evaluate(&job) == PN_OK);
+        REQUIRE(d0.size() == one.size());
+        double terr = 0;
+        for (size_t i = 0; i < d0.size(); ++i) terr = std::max(terr, (double)std::fabs(d0[i] - one[i]));
+        CHECK(terr < 1e-7);
+    }
     SUBCASE("collapsed for a fixed s, .gltf") {
         BakeOutputs outs;
         outs.pnb = (dir / "template_linear.pnb").string();

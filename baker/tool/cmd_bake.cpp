@@ -40,7 +40,7 @@ const char* kUsage =
     "         [--gltf O.glb|.gltf] [--clip breath.csv] [--report PREFIX] [--joint-map map.json]\n"
     "         [--up +y|-y|+x|-x|+z|-z] [--forward AXIS] [--unit-scale F] [--path auto|exact|transfer]\n"
     "         [--no-calibrate] [--table auto|linear|bicubic] [--sparsity-mm F] [--quantization-mm F]\n"
-    "         [--morph bases|collapsed] [--s S] [--k K] [--no-normals] [--no-pose] [--quiet]";
+    "         [--morph bases|collapsed] [--s S] [--k K] [--draco] [--no-normals] [--no-pose] [--quiet]";
 
 }  // namespace
 
@@ -58,6 +58,7 @@ int cmd_bake(const Args& args) {
         if (flag("--no-normals")) { o.normals = false; continue; }
         if (flag("--no-pose")) { o.pose = false; continue; }
         if (flag("--quiet")) { quiet = true; continue; }
+        if (flag("--draco")) { outs.gltf_options.draco = true; continue; }
         if (i + 1 >= args.size()) return fail("bake: " + a + " needs a value\n" + kUsage);
         const std::string& v = args[++i];
         float f = 0;
