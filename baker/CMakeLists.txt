@@ -21,7 +21,7 @@ find_package(draco CONFIG REQUIRED)
 add_library(pneuma_baker STATIC baker.cpp
   tinygltf_impl.cpp gltf_import.cpp obj_import.cpp character_import.cpp joint_map.cpp
   gltf_export.cpp morph_targets.cpp preview.cpp
-  bake.cpp bake_geometry.cpp synthetic_model.cpp)
+  bake.cpp bake_geometry.cpp synthetic_model.cpp heatmap.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm)
 # tinygltf is compiled here (tinygltf_impl.cpp) with Draco decoding; Draco is the shared library

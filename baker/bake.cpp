@@ -1063,6 +1063,24 @@ Status bake_to_files(const BreathingModelView& model, const std::string& charact
         go.binary = glb;
         if (Status s = write_character_gltf(scene, go, gltf); !s) return Status::error(outputs.gltf + ": " + s.message());
     }
+    // Heat maps at maximum inhale from the written asset.
+    std::vector<float> chest_d, stomach_d;
+    if (!outputs.heatmap_prefix.empty()) {
+        AlignedBytes img(out.pnb.data(), out.pnb.size());
+        pn_baked b;
+        if (pn_result r = pn_baked_load(img.data(), img.size(), &b); r != PN_OK) return Status::error(std::string("bake: ") + pn_result_message(r));
+        const uint32_t M = pn_baked_basis_count(&b), N = c.vertex_count();
+        float smin, smax, vmin, vmax;
+        pn_baked_ranges(&b, &smin, &smax, &vmin, &vmax);
+        std::vector<float> w(M + 1);
+        for (auto [s, d] : {std::pair<float, std::vector<float>*>{smax, &chest_d}, {smin, &stomach_d}}) {
+            pn_weights(&b, s, vmax, w.data(), M + 1);
+            d->assign(size_t(N) * 3, 0.f);
+            pn_eval_job job{};
+            job.baked = &b, job.weights = w.data(), job.k = M, job.out = d->data(), job.out_stride = 12, job.out_count = N;
+            pn_evaluate(&job);
+        }
+    }
     // Everything is in memory: write the outputs, each atomically.
     if (Status s = write_file_atomic(outputs.pnb, out.pnb); !s) return s;
     if (!outputs.gltf.empty())
@@ -1071,6 +1089,14 @@ Status bake_to_files(const BreathingModelView& model, const std::string& charact
         if (Status s = write_file_atomic(outputs.report_json, out.report.json()); !s) return s;
     if (!outputs.report_text.empty())
         if (Status s = write_file_atomic(outputs.report_text, out.report.text()); !s) return s;
+    if (!outputs.heatmap_prefix.empty()) {
+        float mx = 0;
+        for (const auto* d : {&chest_d, &stomach_d})
+            for (size_t i = 0; i + 2 < d->size(); i += 3)
+                mx = std::max(mx, std::sqrt((*d)[i] * (*d)[i] + (*d)[i + 1] * (*d)[i + 1] + (*d)[i + 2] * (*d)[i + 2]) * 1e3f);
+        if (Status s = write_heatmap_png(outputs.heatmap_prefix + "_chest.png", c, chest_d, mx); !s) return s;
+        if (Status s = write_heatmap_png(outputs.heatmap_prefix + "_stomach.png", c, stomach_d, mx); !s) return s;
+    }
     return {};
 }
 

@@ -803,6 +803,14 @@ TEST_CASE("pneuma-bake bake and preview on the command line") {
     CHECK(j["path"] == "transfer");
     CHECK(j["fidelity"]["max_volume_error"].get<double>() <= kVolumeTol);
     CHECK(fs::exists(rep + ".txt"));
+    for (const char* kind : {"_chest.png", "_stomach.png"}) {
+        const std::vector<uint8_t> png = read_all(rep + kind);
+        REQUIRE(png.size() > 100);
+        CHECK(png[1] == 'P');
+        CHECK(png[2] == 'N');
+        CHECK(png[3] == 'G');
+        fs::remove(rep + kind);
+    }
     r = cli("info " + pnb);
     CHECK(r.code == 0);
     CHECK(r.out.find("\"basis_count\": 3") != std::string::npos);

@@ -104,7 +104,7 @@ int cmd_bake(const Args& args) {
     }
     if (!clip.empty())
         if (baker::Status s = baker::load_breath_csv(clip, outs.clip); !s) return fail(s.message());
-    if (!report.empty()) outs.report_json = report + ".json", outs.report_text = report + ".txt";
+    if (!report.empty()) outs.report_json = report + ".json", outs.report_text = report + ".txt", outs.heatmap_prefix = report;
     int last = -1;
     baker::Progress p;
     if (!quiet) p.fn = &bar, p.user = &last;

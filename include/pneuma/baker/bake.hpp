@@ -149,6 +149,9 @@ struct BakeOutputs {
     std::string pnb;          // required
     std::string gltf;         // .glb or .gltf with morph targets
     std::string report_json, report_text;
+    // Heat maps at maximum inhale (v_max): heatmap_prefix + "_chest.png" (s = s_max) and
+    // "_stomach.png" (s = s_min), both on one colour scale.
+    std::string heatmap_prefix;
     MorphTargetOptions morph;
     GltfExportOptions gltf_options;
     std::vector<BreathSample> clip;  // when not empty, the glTF gets a weights animation playing it
@@ -157,6 +160,12 @@ struct BakeOutputs {
 // Imports the character, bakes, and writes every output through write_file_atomic.
 Status bake_to_files(const BreathingModelView& model, const std::string& character_path, const ImportOptions& import_options,
                      const BakeOptions& options, const BakeOutputs& outputs, const Progress& progress, BakeResult& out);
+
+// Heat map PNG of the character (orthographic front and side views, depth buffered) coloured by
+// |delta| per vertex from 0 (blue) to max_mm (red; 0 = the largest), with a colour bar on the
+// left. Written through write_file_atomic.
+Status write_heatmap_png(const std::string& path, const Character& c, const std::vector<float>& delta, float max_mm = 0.f,
+                         int height = 512);
 
 // Reads a breathing clip as CSV lines "time_s,s,v" ('#' comments, optional header line).
 Status load_breath_csv(const std::string& path, std::vector<BreathSample>& out);
