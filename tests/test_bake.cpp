@@ -318,6 +318,22 @@ TEST_CASE("bake: clear errors for unusable input") {
     s = bake_character(bad, c, {}, {}, r);
     CHECK(!s);
     CHECK(s.message().find("displacement[1]") != std::string::npos);
+    // Files the importer refuses: no triangles, a point cloud of one point.
+    for (auto [name, text] : {std::pair<const char*, const char*>{"points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"},
+                              {"degenerate.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n"}}) {
+        const std::string p = tmp_path(name);
+        REQUIRE(write_file_atomic(p, std::string(text)));
+        BakeOutputs outs;
+        outs.pnb = tmp_path("never.pnb");
+        BakeResult rr;
+        const Status e = bake_to_files(m, p, {}, {}, outs, {}, rr);
+        CHECK(!e);
+        const std::string msg = std::string(name) + ": " + e.message();
+        MESSAGE(msg);
+        CHECK(e.message().find(name) != std::string::npos);
+        CHECK(!fs::exists(outs.pnb));
+        fs::remove(p);
+    }
     // Cancelled through the progress callback.
     Progress p;
     p.fn = [](void*, float f, const char*) { return f < 0.3f; };
@@ -386,7 +402,8 @@ TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
         }
         BakeResult r;
         const Status s = bake_character(m, c, {}, {}, r);
-        INFO(name << ": " << s.message());
+        const std::string msg = std::string(name) + ": " + s.message();
+        INFO(msg);
         REQUIRE(s);
         MESSAGE(r.report.text());
         CHECK(r.report.path == "transfer");
