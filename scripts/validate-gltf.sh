@@ -19,7 +19,7 @@ if [ ! -f "$npm_dir/node_modules/gltf-validator/package.json" ]; then
 fi
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
-PNEUMA_GLTF_OUT="$out" "$tests_bin" -tc="bake: glTF output*" >"$out/test.log" 2>&1 || { cat "$out/test.log"; exit 1; }
+PNEUMA_GLTF_OUT="$out" "$tests_bin" -tc="bake: glTF*" >"$out/test.log" 2>&1 || { cat "$out/test.log"; exit 1; }
 files=("$out"/*.glb "$out"/*.gltf)
 echo "validating ${#files[@]} files"
 NODE_PATH="$npm_dir/node_modules" node "$here/tests/gltf_validate.cjs" "${files[@]}"

@@ -851,3 +851,75 @@ TEST_CASE("pneuma-bake bake and preview on the command line") {
     CHECK(r.out.find("unknown option --frobnicate") != std::string::npos);
     for (const std::string& f : {obj, pnb, glb, csv, rep + ".json", rep + ".txt", posed}) fs::remove(f);
 }
+
+TEST_CASE("bake: glTF character with a body and a separate shirt primitive on another node") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    std::vector<float> sx;
+    std::vector<uint32_t> st, ssrc;
+    make_shirt(body, sx, st, ssrc);
+    // Two primitives: body on node 0 ("Body"), shirt on node 1 ("Shirt", translated by +0.1 m in
+    // y in the file, its vertices 0.1 m lower, so the world position is the same).
+    std::vector<float> x = body.vertices;
+    for (size_t i = 0; i < sx.size(); ++i) x.push_back(sx[i] - (i % 3 == 1 ? 0.1f : 0.f));
+    std::vector<uint32_t> tri = body.triangles;
+    const uint32_t nb = (uint32_t)(body.vertices.size() / 3);
+    for (uint32_t i : st) tri.push_back(i + nb);
+    Character c = character_from_vertices("two", x, tri);
+    c.format = CharacterFormat::Glb;
+    CharacterPrimitive p0 = c.primitives[0], p1 = p0;
+    p0.name = "Body/0", p0.node = 0, p0.mesh = 0, p0.vertex_count = nb, p0.index_count = (uint32_t)body.triangles.size();
+    p1.name = "Shirt/0", p1.node = 1, p1.mesh = 1, p1.first_vertex = nb, p1.vertex_count = (uint32_t)(sx.size() / 3);
+    p1.first_index = p0.index_count, p1.index_count = (uint32_t)st.size();
+    c.primitives = {p0, p1};
+    CharacterNode n0, n1;
+    n0.name = "Body", n1.name = "Shirt";
+    n1.translation = {0, 0.1, 0};
+    c.nodes = {n0, n1};
+    c.scene_roots = {0, 1};
+    GltfScene scene;
+    scene.character = &c;
+    std::vector<uint8_t> bytes;
+    REQUIRE(write_character_gltf(scene, {}, bytes));
+    const char* env = std::getenv("PNEUMA_GLTF_OUT");
+    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path();
+    const std::string in = (dir / "two_primitives.glb").string(), out = (dir / "two_primitives_breathing.glb").string();
+    REQUIRE(write_file_atomic(in, bytes));
+    Character back;
+    REQUIRE(import_character(in, {}, back));
+    REQUIRE(back.primitives.size() == 2);
+    REQUIRE(back.vertex_count() == c.vertex_count());
+    double err = 0;
+    for (uint32_t v = nb; v < back.vertex_count(); ++v)
+        err = std::max(err, (double)std::fabs(back.positions[v * 3 + 1] - sx[(v - nb) * 3 + 1]));
+    CHECK(err < 1e-5);  // node transform applied
+    BakeOutputs outs;
+    outs.pnb = tmp_path("two.pnb");
+    outs.gltf = out;
+    BakeResult r;
+    REQUIRE(bake_to_files(m, in, {}, {}, outs, {}, r));
+    check_semantics(r.report);
+    Glb g;
+    REQUIRE(parse_glb(read_all(out), g));
+    REQUIRE(g.json["meshes"].size() == 2);
+    for (int k = 0; k < 2; ++k) CHECK(g.json["meshes"][k]["primitives"][0]["targets"].size() == m.basis_count);
+    // The shirt follows the body beneath it.
+    Loaded l;
+    load(r.pnb, l);
+    const std::vector<float> d = runtime_delta(l.b, 0.5f, 3.f);
+    double gap = 0, mx = 0;
+    for (size_t i = 0; i < ssrc.size(); ++i) {
+        double e = 0, q = 0;
+        for (int k = 0; k < 3; ++k) {
+            const double a = d[(nb + i) * 3 + k], b = d[size_t(ssrc[i]) * 3 + k];
+            e += (a - b) * (a - b), q += b * b;
+        }
+        gap = std::max(gap, std::sqrt(e)), mx = std::max(mx, std::sqrt(q));
+    }
+    MESSAGE("separate shirt primitive: max |shirt - body beneath| " << gap * 1e3 << " mm of " << mx * 1e3 << " mm");
+    CHECK(gap < 0.25 * mx);
+    fs::remove(outs.pnb);
+    if (!env) fs::remove(in), fs::remove(out);
+}
