@@ -619,6 +619,16 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
             rep.notes.push_back("no torso fit (no torso triangles found on the character or fit disabled)");
         }
 
+        // Shape-based classes again, against the fitted template (its torso now lies on the
+        // character's, so arms held close to the body are told apart better).
+        if (!by_skin && o.fit_iterations > 0) {
+            TriangleGrid fitted;
+            fitted.build(&S.x, &S.tri, {});
+            for (uint32_t v = 0; v < N; ++v) {
+                const ClosestHit h = fitted.closest(&ch.positions[size_t(v) * 3]);
+                if (h.triangle >= 0) cls[v] = tpl_tclass[h.triangle];
+            }
+        }
         // Transfer: closest point on the fitted template among the parts of the vertex's class,
         // barycentric interpolation of the deltas, weight by distance (clothes follow the body).
         std::vector<std::vector<uint32_t>> by_class(kClassCount);
@@ -661,6 +671,29 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                 for (uint32_t m = 0; m < M && still; ++m)
                     for (int k = 0; k < 3; ++k) still &= deltas[m][size_t(v) * 3 + k] == 0.f;
                 fixed[v] = still;
+            }
+            // Arms and legs may take up the torso's motion only within a few rings of it.
+            {
+                std::vector<int> ring(N, -1);
+                std::vector<uint32_t> frontier;
+                for (uint32_t v = 0; v < N; ++v) {
+                    if (weld[v] != v) continue;
+                    bool moving = false;
+                    for (uint32_t m = 0; m < M && !moving; ++m)
+                        for (int k = 0; k < 3; ++k) moving |= deltas[m][size_t(v) * 3 + k] != 0.f;
+                    if (moving) ring[v] = 0, frontier.push_back(v);
+                }
+                for (int r = 1; r <= 3 && !frontier.empty(); ++r) {
+                    std::vector<uint32_t> next;
+                    for (uint32_t v : frontier)
+                        for (uint32_t w : nb[v])
+                            if (ring[w] < 0) ring[w] = r, next.push_back(w);
+                    frontier.swap(next);
+                }
+                for (uint32_t v = 0; v < N; ++v) {
+                    const BodyClass c = (BodyClass)cls[v];
+                    if ((c == BodyClass::Arm || c == BodyClass::Leg) && ring[weld[v]] < 0) fixed[v] = 1;
+                }
             }
             for (uint32_t v = 0; v < N; ++v) fixed[weld[v]] |= fixed[v];
             for (uint32_t m = 0; m < M; ++m) {
