@@ -17,21 +17,29 @@ endif()
 # pneuma-bake tool, a thin command layer over it.
 find_package(Eigen3 3.4 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
-find_package(TinyGLTF CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_package(Threads REQUIRED)
 
+find_package(draco CONFIG REQUIRED)
+
 add_library(pneuma_baker STATIC baker.cpp clip_gltf.cpp
   mesh.cpp remesh.cpp implicit_body.cpp body_template.cpp render.cpp shape_space.cpp breathing.cpp
   synth_corpus.cpp mesh_import.cpp pictures.cpp
-  shape_fitter.cpp breathscape.cpp learn.cpp training_report.cpp svg.cpp mesh_io.cpp corpus_dir.cpp)
+  shape_fitter.cpp breathscape.cpp learn.cpp training_report.cpp svg.cpp mesh_io.cpp corpus_dir.cpp
+  tinygltf_impl.cpp gltf_import.cpp obj_import.cpp character_import.cpp joint_map.cpp
+  gltf_export.cpp morph_targets.cpp preview.cpp
+  bake.cpp bake_geometry.cpp synthetic_model.cpp heatmap.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
-target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core TinyGLTF::TinyGLTF Threads::Threads
+# tinygltf is compiled here (tinygltf_impl.cpp) with Draco decoding, not Debian's libtinygltf
+# (built without Draco); Draco is the shared library (the static one carries its own tinygltf,
+# see TOOLCHAIN.md). Every user of tinygltf types includes baker/tinygltf_include.hpp.
+target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core Threads::Threads draco::draco
   PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm PkgConfig::STB)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
 add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp
-  tool/cmd_synth.cpp tool/cmd_render.cpp tool/cmd_learn.cpp tool/cmd_reconstruct.cpp)
+  tool/cmd_synth.cpp tool/cmd_render.cpp tool/cmd_learn.cpp tool/cmd_reconstruct.cpp
+  tool/cmd_preview.cpp tool/cmd_bake.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -5,7 +5,7 @@
 
 #include <cmath>
 #include <cstring>
-#include <tiny_gltf.h>
+#include "tinygltf_include.hpp"
 
 namespace pneuma::baker {
 namespace {

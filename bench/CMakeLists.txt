@@ -15,3 +15,9 @@ endif()
 # Breath clips: sampling per NPC per frame and the per-NPC update (clip, procedural, crossfade).
 add_executable(pneuma_bench_clip bench_clip.cpp)
 target_link_libraries(pneuma_bench_clip PRIVATE pneuma::runtime pneuma::baker_core benchmark::benchmark)
+
+# Bake speed (a 50,000-vertex character, target < 60 s): a timed program, not Google Benchmark.
+if(PNEUMA_BUILD_BAKER)
+  add_executable(pneuma_bench_bake bench_bake.cpp)
+  target_link_libraries(pneuma_bench_bake PRIVATE pneuma::baker)
+endif()

@@ -16,7 +16,7 @@ doctest_discover_tests(pneuma_tests TEST_PREFIX "runtime: ")
 
 # Tool and baker tests.
 if(PNEUMA_BUILD_BAKER)
-  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp)
+  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp)
   target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker doctest::doctest)
   target_compile_definitions(pneuma_tool_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -92,4 +92,12 @@ target_compile_options(pneuma_header_check PRIVATE -Wall -Wextra -Werror)
 # The Vulkan evaluator's tests: their own executable (links pneuma::vulkan).
 if(PNEUMA_BUILD_VULKAN)
   add_subdirectory(vulkan)
+endif()
+
+# glTF output through the Khronos glTF Validator (installed with npm by the script; skipped
+# when node/npm are missing or offline).
+if(PNEUMA_BUILD_BAKER)
+  add_test(NAME "tool: glTF output passes the Khronos glTF Validator"
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh $<TARGET_FILE:pneuma_tool_tests> ${CMAKE_BINARY_DIR}/npm)
+  set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()

@@ -6,7 +6,7 @@
 
 #include <cstring>
 #include <sstream>
-#include <tiny_gltf.h>
+#include "../baker/tinygltf_include.hpp"
 
 #include "clip_support.hpp"
 #include "pneuma/baker/clip_gltf.hpp"

@@ -23,6 +23,8 @@ int cmd_synth(const Args& args);
 int cmd_render(const Args& args);
 int cmd_learn(const Args& args);
 int cmd_reconstruct(const Args& args);
+int cmd_preview(const Args& args);
+int cmd_bake(const Args& args);
 
 // Prints "pneuma-bake: <message>" to stderr and returns exit code 1.
 int fail(const std::string& message);

@@ -23,6 +23,10 @@ const Command kCommands[] = {
     {"render", "PNG pictures: template, subjects, chest vs stomach inhale", "render --out DIR [--template F]", &cmd_render},
     {"learn", "learn the breathing model from registered scans", "learn CORPUS --out model.pnml", &cmd_learn},
     {"reconstruct", "BreathSCAPE mesh for (s, v, gender) from a model", "reconstruct --model M --s S --v V --out mesh.obj", &cmd_reconstruct},
+    {"bake", "bake a breathing model onto a character: .pnb, glTF with morph targets, report",
+     "bake --model M --character C --out O.pnb", &cmd_bake},
+    {"preview", "write the character as the runtime deforms it at (s, v)",
+     "preview --asset A --character C --out O", &cmd_preview},
 };
 
 void usage(FILE* f) {

@@ -1,0 +1,925 @@
+// The bake (bake.hpp): fidelity to the Poisson reference on the template, semantics (volume,
+// chest share, still extremities, smoothness) on every baked test character, determinism and
+// safe writes, real characters from ../shared/data when present.
+#include <doctest/doctest.h>
+
+#include <array>
+#include <cstdlib>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "pneuma/baker/bake.hpp"
+#include "pneuma/baker/io.hpp"
+#include "pneuma/baker/preview.hpp"
+#include "pneuma/pneuma.h"
+
+using namespace pneuma::baker;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Tolerances the issue states (tests check them on every character).
+constexpr double kVolumeTol = 0.03;       // |dV - v| <= 3% of max(|v|, 0.5 L)
+constexpr double kChestTol = 0.03;        // |chest share - s|
+constexpr double kExtremityMm = 0.5;      // hands, feet, head
+// Smoothness: no vertex differs from the mean of its (welded) neighbours by more than this share
+// of the largest displacement, at v_max for s = 0 .. 1.
+// Coarse meshes (under 1,000 vertices, one ring of neighbours spans ~10 cm of torso) get 20%.
+constexpr double kRoughnessShare = 0.12, kRoughnessShareCoarse = 0.20;
+
+std::vector<uint8_t> vertex_classes(const BreathingModelView& m) {
+    std::vector<uint8_t> c(m.vertices.size() / 3, (uint8_t)BodyClass::Torso);
+    for (size_t t = 0; t < m.triangles.size() / 3; ++t) {
+        const BodyClass b = body_class_of_part(m.part_names[m.part[t]]);
+        if (b != BodyClass::Torso)
+            for (int k = 0; k < 3; ++k) c[m.triangles[t * 3 + k]] = (uint8_t)b;
+    }
+    return c;
+}
+
+void check_semantics(const BakeReport& r) {
+    INFO(r.text());
+    CHECK(r.max_volume_error <= kVolumeTol);
+    CHECK(r.max_chest_share_error <= kChestTol);
+    CHECK(r.max_extremity_motion_mm < kExtremityMm);
+    CHECK(r.max_roughness_mm <= (r.vertex_count < 1000 ? kRoughnessShareCoarse : kRoughnessShare) * r.max_displacement_mm);
+    CHECK(r.max_displacement_mm > 1.0);  // it does breathe
+}
+
+struct Loaded {
+    AlignedBytes bytes;
+    pn_baked b{};
+};
+void load(const std::vector<uint8_t>& pnb, Loaded& l) {
+    l.bytes = AlignedBytes(pnb.data(), pnb.size());
+    REQUIRE(pn_baked_load(l.bytes.data(), l.bytes.size(), &l.b) == PN_OK);
+}
+
+std::vector<float> runtime_delta(const pn_baked& b, float s, float v) {
+    const uint32_t N = pn_baked_vertex_count(&b), M = pn_baked_basis_count(&b);
+    std::vector<float> w(M + 1), d(size_t(N) * 3);
+    pn_weights(&b, s, v, w.data(), M + 1);
+    pn_eval_job job{};
+    job.baked = &b, job.weights = w.data(), job.k = M, job.out = d.data(), job.out_stride = 12, job.out_count = N;
+    REQUIRE(pn_evaluate(&job) == PN_OK);
+    return d;
+}
+
+// OBJ text of a mesh, scaled (file units per metre) and optionally Z up, with an extra group.
+std::string obj_text(const std::vector<float>& x, const std::vector<uint32_t>& tri, double units_per_m, bool z_up,
+                     const std::vector<float>* x2 = nullptr, const std::vector<uint32_t>* tri2 = nullptr) {
+    std::string s = "# test character\no body\n";
+    char line[128];
+    auto emit = [&](const std::vector<float>& p) {
+        for (size_t v = 0; v < p.size() / 3; ++v) {
+            double a = p[v * 3] * units_per_m, b = p[v * 3 + 1] * units_per_m, c = p[v * 3 + 2] * units_per_m;
+            if (z_up) {  // file: x, -z(forward is -y), y up
+                std::snprintf(line, sizeof line, "v %.7f %.7f %.7f\n", a, -c, b);
+            } else {
+                std::snprintf(line, sizeof line, "v %.7f %.7f %.7f\n", a, b, c);
+            }
+            s += line;
+        }
+    };
+    emit(x);
+    if (x2) emit(*x2);
+    for (size_t t = 0; t < tri.size(); t += 3) {
+        std::snprintf(line, sizeof line, "f %u %u %u\n", tri[t] + 1, tri[t + 1] + 1, tri[t + 2] + 1);
+        s += line;
+    }
+    if (x2) {
+        s += "o shirt\n";
+        const uint32_t off = (uint32_t)(x.size() / 3);
+        for (size_t t = 0; t < tri2->size(); t += 3) {
+            std::snprintf(line, sizeof line, "f %u %u %u\n", (*tri2)[t] + off + 1, (*tri2)[t + 1] + off + 1, (*tri2)[t + 2] + off + 1);
+            s += line;
+        }
+    }
+    return s;
+}
+
+// An open shirt 12 mm outside the torso (stomach and chest triangles of `m`).
+void make_shirt(const BreathingModelView& m, std::vector<float>& x, std::vector<uint32_t>& tri, std::vector<uint32_t>& src) {
+    const Character c = character_from_vertices("tmp", m.vertices, m.triangles);
+    std::vector<int> map(m.vertices.size() / 3, -1);
+    for (size_t t = 0; t < m.triangles.size() / 3; ++t) {
+        const std::string& p = m.part_names[m.part[t]];
+        if (p != "stomach" && p != "chest") continue;
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t v = m.triangles[t * 3 + k];
+            if (map[v] < 0) {
+                map[v] = (int)(x.size() / 3);
+                src.push_back(v);
+                for (int q = 0; q < 3; ++q) x.push_back(m.vertices[v * 3 + q] + 0.012f * c.normals[v * 3 + q]);
+            }
+            tri.push_back((uint32_t)map[v]);
+        }
+    }
+}
+
+std::string tmp_path(const std::string& name) { return (fs::temp_directory_path() / ("pneuma_bake_test_" + name)).string(); }
+
+std::vector<uint8_t> read_all(const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+TEST_CASE("bake: the synthetic model's G_m solve back to its fields U_m") {
+    const BreathingModelView m = make_synthetic_model();
+    REQUIRE(validate_model_view(m));
+    DisplacementPoisson P;
+    REQUIRE(P.init(m.vertices, m.triangles, m.anchor));
+    for (uint32_t c = 0; c < m.basis_count; ++c) {
+        std::vector<double> g(m.gradients[c].begin(), m.gradients[c].end()), u;
+        P.solve(g.data(), u);
+        double err = 0, mx = 0;
+        for (size_t i = 0; i < u.size(); ++i) err = std::max(err, std::fabs(u[i] - m.displacement[c][i])), mx = std::max(mx, (double)std::fabs(m.displacement[c][i]));
+        INFO("component " << c << " max |U| " << mx * 1e3 << " mm, error " << err * 1e3 << " mm");
+        CHECK(err < 1e-6);
+        CHECK(mx > 1e-3);
+    }
+}
+
+TEST_CASE("bake: fidelity on the template: runtime output equals the Poisson solve within 0.1 mm") {
+    const BreathingModelView m = make_synthetic_model();
+    const Character c = character_from_vertices("template", m.vertices, m.triangles);
+    BakeOptions o;
+    o.calibrate = false;  // compare against the model's own weights
+    BakeResult r;
+    REQUIRE(bake_character(m, c, o, {}, r));
+    CHECK(r.report.path == "exact");
+    Loaded l;
+    load(r.pnb, l);
+    DisplacementPoisson P;
+    REQUIRE(P.init(m.vertices, m.triangles, m.anchor));
+    const size_t T = m.triangles.size() / 3;
+    const uint32_t M = m.basis_count;
+    double worst = 0;
+    for (float s : {0.f, 0.2f, 0.5f, 0.8f, 1.f})
+        for (float v : {-1.f, -0.3f, 0.f, 0.7f, 1.5f, 3.f}) {
+            // Reference: one Poisson solve of sum_m w_m G_m with the asset's weights (raw order).
+            std::vector<float> w(M + 1);
+            pn_weights(&l.b, s, v, w.data(), M + 1);
+            std::vector<double> G(T * 9, 0.0), u;
+            for (uint32_t i = 0; i < M; ++i)
+                for (size_t k = 0; k < T * 9; ++k) G[k] += (double)w[i] * m.gradients[r.basis_order[i]][k];
+            P.solve(G.data(), u);
+            const std::vector<float> d = runtime_delta(l.b, s, v);
+            for (size_t k = 0; k < u.size(); ++k) worst = std::max(worst, std::fabs(u[k] - (double)d[k]));
+        }
+    MESSAGE("fidelity: max |runtime - Poisson| = " << worst * 1e3 << " mm (int16 bound " << r.report.max_quantization_error_m * 1e3
+                                                   << " mm per basis at unit weight)");
+    CHECK(worst < 1e-4);
+}
+
+TEST_CASE("bake: semantics on the template and on a shape-space body (exact path)") {
+    const BreathingModelView m = make_synthetic_model();
+    for (float scale : {1.f, 1.12f}) {
+        SyntheticModelOptions so;
+        so.torso_scale_x = scale;
+        so.torso_scale_z = 2.f - scale;
+        const BreathingModelView body = make_synthetic_model(so);
+        REQUIRE(body.triangles == m.triangles);
+        const Character c = character_from_vertices("body", body.vertices, body.triangles);
+        BakeResult r;
+        REQUIRE(bake_character(m, c, {}, {}, r));
+        CHECK(r.report.path == "exact");
+        check_semantics(r.report);
+    }
+}
+
+TEST_CASE("bake: transfer onto another topology (cm, Z up, A-pose, with a shirt), through OBJ import") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 36;
+    so.torso_scale_x = 1.08f;
+    so.arm_down_deg = 40.f;
+    const BreathingModelView body = make_synthetic_model(so);
+    std::vector<float> sx;
+    std::vector<uint32_t> st, ssrc;
+    make_shirt(body, sx, st, ssrc);
+    const std::string path = tmp_path("transfer.obj");
+    REQUIRE(write_file_atomic(path, obj_text(body.vertices, body.triangles, 100.0, true, &sx, &st)));
+    ImportOptions io;
+    io.up = Axis::PosZ;
+    io.forward = Axis::NegY;
+    Character c;
+    REQUIRE(import_character(path, io, c));
+    const uint32_t NB = (uint32_t)(body.vertices.size() / 3);
+    REQUIRE(c.vertex_count() == NB + sx.size() / 3);
+    CHECK(std::fabs(c.positions[1] - body.vertices[1]) < 1e-4);  // units and axes normalised
+
+    BakeResult r;
+    REQUIRE(bake_character(m, c, {}, {}, r));
+    CHECK(r.report.path == "transfer");
+    CHECK(r.report.alignment == "shape");
+    check_semantics(r.report);
+    // Ground truth classes of the character (from its own generation): hands, feet, head still.
+    const std::vector<uint8_t> cls = vertex_classes(body);
+    Loaded l;
+    load(r.pnb, l);
+    double still = 0, shirt_gap = 0, body_max = 0;
+    for (float s : {0.f, 0.5f, 1.f})
+        for (float v : {-1.f, 3.f}) {
+            const std::vector<float> d = runtime_delta(l.b, s, v);
+            for (uint32_t i = 0; i < NB; ++i) {
+                const double n = std::sqrt(d[i * 3] * d[i * 3] + d[i * 3 + 1] * d[i * 3 + 1] + d[i * 3 + 2] * d[i * 3 + 2]);
+                if (cls[i] == (uint8_t)BodyClass::Hand || cls[i] == (uint8_t)BodyClass::Foot || cls[i] == (uint8_t)BodyClass::Head)
+                    still = std::max(still, n);
+                body_max = std::max(body_max, n);
+            }
+            // The shirt follows the torso beneath it: each shirt vertex against the body vertex
+            // it was offset from.
+            for (size_t i = 0; i < ssrc.size(); ++i) {
+                double e = 0;
+                for (int k = 0; k < 3; ++k) {
+                    const double q = d[(NB + i) * 3 + k] - d[size_t(ssrc[i]) * 3 + k];
+                    e += q * q;
+                }
+                shirt_gap = std::max(shirt_gap, std::sqrt(e));
+            }
+        }
+    MESSAGE("transfer: max extremity motion " << still * 1e3 << " mm, max body motion " << body_max * 1e3 << " mm, fit rms "
+                                              << r.report.fit_rms_mm << " mm");
+    CHECK(still * 1e3 < kExtremityMm);
+    CHECK(body_max > 5e-3);
+    MESSAGE("shirt: max |shirt delta - body delta beneath| " << shirt_gap * 1e3 << " mm");
+    CHECK(shirt_gap < 0.25 * body_max);
+    CHECK(r.report.measurement == "fitted template");  // the shirt is open
+
+    // Without the shirt the character is closed: volume and chest share are calibrated and
+    // measured on its own surface.
+    REQUIRE(write_file_atomic(path, obj_text(body.vertices, body.triangles, 100.0, true)));
+    Character closed;
+    REQUIRE(import_character(path, io, closed));
+    BakeResult rc;
+    REQUIRE(bake_character(m, closed, {}, {}, rc));
+    CHECK(rc.report.measurement == "character");
+    check_semantics(rc.report);
+    fs::remove(path);
+}
+
+TEST_CASE("bake: deterministic bytes and safe writes") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const std::string obj = tmp_path("det.obj"), out = tmp_path("det.pnb"), glb = tmp_path("det.glb");
+    REQUIRE(write_file_atomic(obj, obj_text(body.vertices, body.triangles, 1.0, false)));
+    BakeOutputs outs;
+    outs.pnb = out;
+    outs.gltf = glb;
+    outs.clip = {{0.f, 0.5f, 0.f}, {2.f, 0.5f, 1.f}, {4.f, 0.5f, 0.f}};
+    BakeResult r1, r2;
+    REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r1));
+    const std::vector<uint8_t> a = read_all(out), ga = read_all(glb);
+    REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r2));
+    CHECK(a == read_all(out));
+    CHECK(ga == read_all(glb));
+    CHECK(a == r1.pnb);
+    CHECK(r1.report.json() == r2.report.json());
+    // A failing bake (not a humanoid: a flat sheet) leaves the existing outputs untouched.
+    const std::string bad = tmp_path("sheet.obj");
+    REQUIRE(write_file_atomic(bad, std::string("v 0 0 0\nv 1 0 0\nv 0 0 1\nv 1 0 1\nf 1 2 3\nf 2 4 3\n")));
+    BakeResult r3;
+    const Status s = bake_to_files(m, bad, {}, {}, outs, {}, r3);
+    CHECK(!s);
+    MESSAGE("not humanoid: " << s.message());
+    CHECK(s.message().find("sheet") != std::string::npos);
+    CHECK(read_all(out) == a);
+    CHECK(read_all(glb) == ga);
+    fs::remove(obj), fs::remove(out), fs::remove(glb), fs::remove(bad);
+}
+
+TEST_CASE("bake: clear errors for unusable input") {
+    const BreathingModelView m = make_synthetic_model();
+    BakeResult r;
+    // Exact path forced on another topology.
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const Character c = character_from_vertices("other", body.vertices, body.triangles);
+    BakeOptions o;
+    o.path = BakePath::Exact;
+    Status s = bake_character(m, c, o, {}, r);
+    CHECK(!s);
+    CHECK(s.message().find("topology") != std::string::npos);
+    // A model with a broken field.
+    BreathingModelView bad = m;
+    bad.displacement[1].resize(5);
+    s = bake_character(bad, c, {}, {}, r);
+    CHECK(!s);
+    CHECK(s.message().find("displacement[1]") != std::string::npos);
+    // Files the importer refuses: no triangles, a point cloud of one point.
+    for (auto [name, text] : {std::pair<const char*, const char*>{"points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"},
+                              {"degenerate.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n"}}) {
+        const std::string p = tmp_path(name);
+        REQUIRE(write_file_atomic(p, std::string(text)));
+        BakeOutputs outs;
+        outs.pnb = tmp_path("never.pnb");
+        BakeResult rr;
+        const Status e = bake_to_files(m, p, {}, {}, outs, {}, rr);
+        CHECK(!e);
+        const std::string msg = std::string(name) + ": " + e.message();
+        MESSAGE(msg);
+        CHECK(e.message().find(name) != std::string::npos);
+        CHECK(!fs::exists(outs.pnb));
+        fs::remove(p);
+    }
+    // Cancelled through the progress callback.
+    Progress p;
+    p.fn = [](void*, float f, const char*) { return f < 0.3f; };
+    s = bake_character(m, c, {}, p, r);
+    CHECK(!s);
+    CHECK(s.message().find("cancelled") != std::string::npos);
+}
+
+TEST_CASE("bake: preview deforms the character exactly as the runtime") {
+    const BreathingModelView m = make_synthetic_model();
+    const std::string obj = tmp_path("prev.obj"), pnb = tmp_path("prev.pnb"), outp = tmp_path("prev_posed.obj");
+    REQUIRE(write_file_atomic(obj, obj_text(m.vertices, m.triangles, 1.0, false)));
+    BakeOutputs outs;
+    outs.pnb = pnb;
+    BakeResult r;
+    REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+    PreviewOptions po;
+    po.s = 0.3f, po.v = 2.f;
+    REQUIRE(preview_to_file(pnb, obj, outp, po));
+    Character posed, rest;
+    REQUIRE(import_character(outp, {}, posed));
+    REQUIRE(import_character(obj, {}, rest));
+    REQUIRE(posed.vertex_count() == rest.vertex_count());
+    Loaded l;
+    load(r.pnb, l);
+    const std::vector<float> d = runtime_delta(l.b, po.s, po.v);
+    double err = 0, mx = 0;
+    for (size_t i = 0; i < d.size(); ++i) {
+        err = std::max(err, std::fabs((double)posed.positions[i] - rest.positions[i] - d[i]));
+        mx = std::max(mx, (double)std::fabs(d[i]));
+    }
+    CHECK(mx > 1e-3);
+    CHECK(err < 1e-6);
+    fs::remove(obj), fs::remove(pnb), fs::remove(outp);
+}
+
+TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
+    const fs::path data = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data";
+    const fs::path root = data;
+    if (!fs::exists(root / "characters")) {
+        MESSAGE("skipped: ../shared/data is absent");
+        return;
+    }
+    const BreathingModelView m = make_synthetic_model();
+    for (const char* name : {"characters/CesiumMan.glb", "characters/RiggedFigure.glb", "makehuman/3dobjs/base.obj"}) {
+        const fs::path p = root / name;
+        if (!fs::exists(p)) {
+            MESSAGE("skipped: " << p.string() << " is absent");
+            continue;
+        }
+        Character c;
+        REQUIRE(import_character(p.string(), {}, c));
+        if (std::string(name).find("makehuman") != std::string::npos) {
+            // The body proper (data/README.md): vertices 0-13379, group "body"; the rest are
+            // helpers (tights, joint markers, eyes) that are not part of the skin surface.
+            const CharacterPrimitive& prim = c.primitives.at(0);
+            const CharacterPrimitive::Group* body = nullptr;
+            for (const auto& g : prim.groups)
+                if (g.name == "body") body = &g;
+            REQUIRE(body);
+            std::vector<uint32_t> tri(c.indices.begin() + body->first_index, c.indices.begin() + body->first_index + body->index_count);
+            uint32_t nv = 0;
+            for (uint32_t i : tri) nv = std::max(nv, i + 1);
+            std::vector<float> x(c.positions.begin(), c.positions.begin() + size_t(nv) * 3);
+            c = character_from_vertices(p.string() + " (body)", x, tri);
+        }
+        BakeResult r;
+        const Status s = bake_character(m, c, {}, {}, r);
+        const std::string msg = std::string(name) + ": " + s.message();
+        INFO(msg);
+        REQUIRE(s);
+        MESSAGE(r.report.text());
+        CHECK(r.report.path == "transfer");
+        if (std::string(name).find("makehuman") != std::string::npos) CHECK(r.report.measurement == "character");  // closed body
+        check_semantics(r.report);
+    }
+    // Not a humanoid: a skinned cylinder.
+    const fs::path cyl = root / "characters/RiggedSimple.glb";
+    if (fs::exists(cyl)) {
+        Character c;
+        REQUIRE(import_character(cyl.string(), {}, c));
+        BakeResult r;
+        const Status s = bake_character(m, c, {}, {}, r);
+        CHECK(!s);
+        MESSAGE("RiggedSimple: " << s.message());
+    }
+}
+
+namespace {
+
+// A GLB's JSON chunk and BIN chunk.
+struct Glb {
+    nlohmann::json json;
+    std::vector<uint8_t> bin;
+};
+bool parse_glb(const std::vector<uint8_t>& b, Glb& g) {
+    auto u32 = [&](size_t o) { uint32_t v; std::memcpy(&v, &b[o], 4); return v; };
+    if (b.size() < 20 || u32(0) != 0x46546C67u || u32(4) != 2 || u32(8) != b.size()) return false;
+    const uint32_t jl = u32(12);
+    if (u32(16) != 0x4E4F534Au || 20 + jl > b.size()) return false;
+    g.json = nlohmann::json::parse(b.begin() + 20, b.begin() + 20 + jl);
+    const size_t bo = 20 + jl;
+    if (bo + 8 <= b.size() && u32(bo + 4) == 0x004E4942u) g.bin.assign(b.begin() + bo + 8, b.begin() + bo + 8 + u32(bo));
+    return true;
+}
+std::vector<float> accessor_floats(const Glb& g, int a) {
+    const auto& acc = g.json["accessors"][a];
+    const auto& bv = g.json["bufferViews"][acc["bufferView"].get<int>()];
+    const size_t comps = acc["type"] == "SCALAR" ? 1 : acc["type"] == "VEC2" ? 2 : acc["type"] == "VEC3" ? 3 : acc["type"] == "VEC4" ? 4 : 16;
+    const size_t n = acc["count"].get<size_t>() * comps;
+    const size_t off = bv.value("byteOffset", 0) + acc.value("byteOffset", 0);
+    std::vector<float> out(n);
+    std::memcpy(out.data(), g.bin.data() + off, n * 4);
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
+    const BreathingModelView m = make_synthetic_model();
+    const char* env = std::getenv("PNEUMA_GLTF_OUT");  // the validator script collects the files here
+    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path() / "pneuma_bake_test_gltf";
+    fs::create_directories(dir);
+    const std::string obj = (dir / "template.obj").string();
+    REQUIRE(write_file_atomic(obj, obj_text(m.vertices, m.triangles, 1.0, false)));
+    std::vector<BreathSample> clip;
+    for (int i = 0; i <= 40; ++i) clip.push_back({0.1f * i, 0.5f + 0.4f * std::sin(0.3f * i), 1.5f - 1.5f * std::cos(0.6f * i)});
+
+    SUBCASE("bases, GLB") {
+        BakeOutputs outs;
+        outs.pnb = (dir / "template.pnb").string();
+        outs.gltf = (dir / "template_breathing.glb").string();
+        outs.clip = clip;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+        Glb g;
+        REQUIRE(parse_glb(read_all(outs.gltf), g));
+        const auto& prim = g.json["meshes"][0]["primitives"][0];
+        REQUIRE(prim["targets"].size() == m.basis_count);
+        CHECK(g.json["meshes"][0]["weights"].size() == m.basis_count);
+        const auto& an = g.json["animations"][0];
+        CHECK(an["channels"][0]["target"]["path"] == "weights");
+        const std::vector<float> times = accessor_floats(g, an["samplers"][0]["input"].get<int>());
+        const std::vector<float> w = accessor_floats(g, an["samplers"][0]["output"].get<int>());
+        REQUIRE(times.size() == clip.size());
+        REQUIRE(w.size() == clip.size() * m.basis_count);
+        // Positions + sum_m w_m target_m at frame 7 equal the runtime's output there.
+        Loaded l;
+        load(r.pnb, l);
+        const std::vector<float> ref = runtime_delta(l.b, clip[7].s, clip[7].v);
+        const std::vector<float> pos = accessor_floats(g, prim["attributes"]["POSITION"].get<int>());
+        std::vector<float> x = pos;
+        for (uint32_t t = 0; t < m.basis_count; ++t) {
+            const std::vector<float> d = accessor_floats(g, prim["targets"][t]["POSITION"].get<int>());
+            for (size_t i = 0; i < x.size(); ++i) x[i] += w[7 * m.basis_count + t] * d[i];
+        }
+        double err = 0;
+        for (size_t i = 0; i < x.size(); ++i) err = std::max(err, std::fabs((double)x[i] - m.vertices[i] - ref[i]));
+        CHECK(err < 1e-6);
+        // And it imports back as the same character.
+        Character back;
+        REQUIRE(import_character(outs.gltf, {}, back));
+        REQUIRE(back.vertex_count() == m.vertices.size() / 3);
+        for (size_t i = 0; i < back.positions.size(); ++i) REQUIRE(std::fabs(back.positions[i] - m.vertices[i]) < 1e-6);
+    }
+    SUBCASE("Draco compressed GLB: attributes decode in the original vertex order, targets stay plain") {
+        BakeOutputs outs;
+        outs.pnb = (dir / "template_draco.pnb").string();
+        outs.gltf = (dir / "template_draco.glb").string();
+        outs.gltf_options.draco = true;
+        outs.clip = clip;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+        Glb g;
+        REQUIRE(parse_glb(read_all(outs.gltf), g));
+        const auto& prim = g.json["meshes"][0]["primitives"][0];
+        CHECK(prim["extensions"].contains("KHR_draco_mesh_compression"));
+        CHECK(!g.json["accessors"][prim["attributes"]["POSITION"].get<int>()].contains("bufferView"));
+        REQUIRE(prim["targets"].size() == m.basis_count);
+        const std::vector<float> d0 = accessor_floats(g, prim["targets"][0]["POSITION"].get<int>());
+        MESSAGE("GLB with Draco: " << read_all(outs.gltf).size() << " bytes (morph targets stay uncompressed)");
+        // Our importer decodes it: same vertices in the same order, within 16-bit quantization.
+        Character back;
+        REQUIRE(import_character(outs.gltf, {}, back));
+        REQUIRE(back.vertex_count() == m.vertices.size() / 3);
+        double err = 0;
+        for (size_t i = 0; i < back.positions.size(); ++i) err = std::max(err, (double)std::fabs(back.positions[i] - m.vertices[i]));
+        MESSAGE("Draco round trip: max position error " << err * 1e3 << " mm");
+        CHECK(err < 1e-4);
+        CHECK(back.indices == m.triangles);
+        // The first target is the runtime's first basis, vertex for vertex.
+        Loaded l;
+        load(r.pnb, l);
+        std::vector<float> w(m.basis_count + 1, 0.f), one(m.vertices.size());
+        w[0] = 1.f;
+        pn_eval_job job{};
+        job.baked = &l.b, job.weights = w.data(), job.k = 1, job.out = one.data(), job.out_stride = 12, job.out_count = (uint32_t)(one.size() / 3);
+        REQUIRE(pn_evaluate(&job) == PN_OK);
+        REQUIRE(d0.size() == one.size());
+        double terr = 0;
+        for (size_t i = 0; i < d0.size(); ++i) terr = std::max(terr, (double)std::fabs(d0[i] - one[i]));
+        CHECK(terr < 1e-7);
+    }
+    SUBCASE("collapsed for a fixed s, .gltf") {
+        BakeOutputs outs;
+        outs.pnb = (dir / "template_linear.pnb").string();
+        outs.gltf = (dir / "template_collapsed.gltf").string();
+        outs.morph.mode = MorphMode::Collapsed;
+        outs.morph.s = 0.3f;
+        outs.clip = clip;
+        BakeOptions o;
+        o.table = TableChoice::LinearV;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, obj, {}, o, outs, {}, r));
+        CHECK(r.report.table == "cubic_s_linear_v");
+        const std::vector<uint8_t> text = read_all(outs.gltf);
+        const auto j = nlohmann::json::parse(text.begin(), text.end());
+        CHECK(j["meshes"][0]["primitives"][0]["targets"].size() == 2);
+        CHECK(j["meshes"][0]["extras"]["targetNames"][1] == "breath_per_litre");
+        // Collapsing needs a linear-in-v table.
+        BakeOptions ob;
+        ob.table = TableChoice::Bicubic;
+        outs.gltf = (dir / "refused.gltf").string();
+        const Status s = bake_to_files(m, obj, {}, ob, outs, {}, r);
+        CHECK(!s);
+        CHECK(!fs::exists(outs.gltf));
+    }
+    SUBCASE("a skinned real character keeps its hierarchy and skin (skipped without ../shared/data)") {
+        const fs::path src = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data" / "characters" / "CesiumMan.glb";
+        if (!fs::exists(src)) {
+            MESSAGE("skipped: CesiumMan.glb is absent");
+            return;
+        }
+        BakeOutputs outs;
+        outs.pnb = (dir / "cesium.pnb").string();
+        outs.gltf = (dir / "cesium_breathing.glb").string();
+        outs.clip = clip;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, src.string(), {}, {}, outs, {}, r));
+        Glb g;
+        REQUIRE(parse_glb(read_all(outs.gltf), g));
+        CHECK(g.json["skins"].size() == 1);
+        Character a, b;
+        REQUIRE(import_character(src.string(), {}, a));
+        REQUIRE(import_character(outs.gltf, {}, b));
+        REQUIRE(a.vertex_count() == b.vertex_count());
+        double err = 0;
+        for (size_t i = 0; i < a.positions.size(); ++i) err = std::max(err, (double)std::fabs(a.positions[i] - b.positions[i]));
+        CHECK(err < 1e-5);
+        // The preview writes the posed character as GLB too.
+        PreviewOptions po;
+        po.v = 2.f;
+        REQUIRE(preview_to_file(outs.pnb, src.string(), (dir / "cesium_preview.glb").string(), po));
+    }
+}
+
+namespace {
+
+using M4 = std::array<double, 16>;  // column-major
+M4 m4_mul(const M4& a, const M4& b) {
+    M4 r{};
+    for (int c = 0; c < 4; ++c)
+        for (int rr = 0; rr < 4; ++rr)
+            for (int k = 0; k < 4; ++k) r[c * 4 + rr] += a[k * 4 + rr] * b[c * 4 + k];
+    return r;
+}
+M4 m4_trs(const std::array<double, 3>& t, const std::array<double, 4>& q) {
+    const double x = q[0], y = q[1], z = q[2], w = q[3];
+    return {1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w), 0, 2 * (x * y - z * w), 1 - 2 * (x * x + z * z),
+            2 * (y * z + x * w), 0, 2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y), 0, t[0], t[1], t[2], 1};
+}
+// Inverse of a rigid transform.
+M4 m4_rigid_inverse(const M4& m) {
+    M4 r{};
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r[j * 4 + i] = m[i * 4 + j];
+    for (int i = 0; i < 3; ++i) r[12 + i] = -(r[i] * m[12] + r[4 + i] * m[13] + r[8 + i] * m[14]);
+    r[15] = 1;
+    return r;
+}
+
+// The synthetic body as a skinned glTF character with Mixamo joint names (`prefix` + name) or
+// any names; Spine2 is turned 90 degrees about Y so its local frame differs from the world's.
+std::vector<uint8_t> skinned_glb(const BreathingModelView& body, const std::string& prefix, std::vector<std::string>* names_out) {
+    struct J {
+        const char* name;
+        int parent;
+        std::array<double, 3> world;
+    };
+    const J js[] = {{"Hips", -1, {0, 1.0, 0}},          {"Spine", 0, {0, 1.1, 0}},           {"Spine1", 1, {0, 1.2, 0}},
+                    {"Spine2", 2, {0, 1.32, 0}},        {"Neck", 3, {0, 1.5, 0}},            {"Head", 4, {0, 1.58, 0}},
+                    {"LeftShoulder", 3, {0.08, 1.43, 0}}, {"LeftArm", 6, {0.21, 1.43, 0}},   {"LeftForeArm", 7, {0.5, 1.43, 0}},
+                    {"LeftHand", 8, {0.79, 1.43, 0}},   {"RightShoulder", 3, {-0.08, 1.43, 0}}, {"RightArm", 10, {-0.21, 1.43, 0}},
+                    {"RightForeArm", 11, {-0.5, 1.43, 0}}, {"RightHand", 12, {-0.79, 1.43, 0}}, {"LeftUpLeg", 0, {0.085, 0.95, 0}},
+                    {"LeftLeg", 14, {0.085, 0.5, 0}},   {"LeftFoot", 15, {0.085, 0.08, 0}}, {"RightUpLeg", 0, {-0.085, 0.95, 0}},
+                    {"RightLeg", 17, {-0.085, 0.5, 0}}, {"RightFoot", 18, {-0.085, 0.08, 0}}};
+    const int J_count = (int)std::size(js);
+    Character c = character_from_vertices("skinned", body.vertices, body.triangles);
+    c.format = CharacterFormat::Glb;
+    std::vector<M4> world(J_count);
+    const double h = std::sqrt(0.5);
+    for (int j = 0; j < J_count; ++j) {
+        CharacterNode n;
+        n.name = names_out ? "bone_" + std::to_string(j) : prefix + js[j].name;
+        if (names_out) names_out->push_back(n.name);
+        n.parent = js[j].parent;
+        const std::array<double, 4> q = (j == 3) ? std::array<double, 4>{0, h, 0, h} : std::array<double, 4>{0, 0, 0, 1};
+        // local translation in the parent's frame
+        std::array<double, 3> t = js[j].world;
+        if (n.parent >= 0) {
+            const M4 inv = m4_rigid_inverse(world[n.parent]);
+            const auto& p = js[j].world;
+            for (int k = 0; k < 3; ++k) t[k] = inv[k] * p[0] + inv[4 + k] * p[1] + inv[8 + k] * p[2] + inv[12 + k];
+            c.nodes[n.parent].children.push_back(j);
+        }
+        n.translation = t;
+        n.rotation = q;
+        world[j] = n.parent >= 0 ? m4_mul(world[n.parent], m4_trs(t, q)) : m4_trs(t, q);
+        c.nodes.push_back(n);
+    }
+    CharacterNode mesh_node;
+    mesh_node.name = "Body";
+    c.nodes.push_back(mesh_node);
+    c.scene_roots = {0, J_count};
+    CharacterSkin sk;
+    sk.name = "skin";
+    for (int j = 0; j < J_count; ++j) {
+        sk.joints.push_back(j);
+        const M4 ib = m4_rigid_inverse(world[j]);
+        std::array<float, 16> f;
+        for (int k = 0; k < 16; ++k) f[k] = (float)ib[k];
+        sk.inverse_bind.push_back(f);
+    }
+    c.skins.push_back(sk);
+    CharacterPrimitive& p = c.primitives[0];
+    p.node = J_count, p.mesh = 0, p.primitive = 0, p.skin = 0, p.has_skin = true;
+    // One joint per vertex, by the part it belongs to.
+    std::vector<int> vj(body.vertices.size() / 3, 0);
+    for (size_t t = 0; t < body.triangles.size() / 3; ++t) {
+        const std::string& pn = body.part_names[body.part[t]];
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t v = body.triangles[t * 3 + k];
+            const float y = body.vertices[v * 3 + 1];
+            int j = 0;
+            if (pn == "head") j = 5;
+            else if (pn == "neck") j = 4;
+            else if (pn == "chest") j = 3;
+            else if (pn == "stomach") j = y > 1.15f ? 2 : 1;
+            else if (pn == "pelvis") j = 0;
+            else if (pn == "upper_arm_l") j = 7;
+            else if (pn == "forearm_l") j = 8;
+            else if (pn == "hand_l") j = 9;
+            else if (pn == "upper_arm_r") j = 11;
+            else if (pn == "forearm_r") j = 12;
+            else if (pn == "hand_r") j = 13;
+            else if (pn == "thigh_l") j = 14;
+            else if (pn == "shin_l") j = 15;
+            else if (pn == "foot_l") j = 16;
+            else if (pn == "thigh_r") j = 17;
+            else if (pn == "shin_r") j = 18;
+            else if (pn == "foot_r") j = 19;
+            vj[v] = j;
+        }
+    }
+    for (size_t v = 0; v < vj.size(); ++v) c.joints[v * 4] = (uint16_t)vj[v], c.weights[v * 4] = 1.f;
+    GltfScene scene;
+    scene.character = &c;
+    std::vector<uint8_t> out;
+    REQUIRE(write_character_gltf(scene, {}, out));
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("bake: skinned character with Mixamo names: skeleton alignment and the breathing pose on its joints") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const std::string path = tmp_path("mixamo.glb");
+    REQUIRE(write_file_atomic(path, skinned_glb(body, "mixamorig:", nullptr)));
+    Character c;
+    REQUIRE(import_character(path, {}, c));
+    double err = 0;
+    for (size_t i = 0; i < c.positions.size(); ++i) err = std::max(err, (double)std::fabs(c.positions[i] - body.vertices[i]));
+    CHECK(err < 1e-5);  // bind pose: skinning is the identity
+    BakeResult r;
+    REQUIRE(bake_character(m, c, {}, {}, r));
+    CHECK(r.report.alignment == "skeleton");
+    CHECK(r.report.joint_convention == "mixamo");
+    check_semantics(r.report);
+    Loaded l;
+    load(r.pnb, l);
+    REQUIRE(pn_baked_joint_count(&l.b) == 5);
+    const int32_t chest = pn_baked_find_joint(&l.b, "mixamorig:Spine2");
+    const int32_t spine = pn_baked_find_joint(&l.b, "mixamorig:Spine");
+    const int32_t arm = pn_baked_find_joint(&l.b, "mixamorig:LeftArm");
+    REQUIRE(chest >= 0);
+    REQUIRE(spine >= 0);
+    REQUIRE(arm >= 0);
+    std::vector<float> q(4 * 5);
+    REQUIRE(pn_pose(&l.b, 0.5f, 2.f, 0.f, 1.f, q.data(), 5) == PN_OK);
+    auto rotvec = [&](int j) {
+        const float* p = &q[j * 4];
+        const double s = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]), ang = 2 * std::atan2(s, (double)p[3]);
+        return std::array<double, 3>{s > 0 ? p[0] / s * ang : 0, s > 0 ? p[1] / s * ang : 0, s > 0 ? p[2] / s * ang : 0};
+    };
+    // Model: spine -0.004 rad/L about world X; chest -0.006 about X; shoulder_l 0.008 about Z.
+    // Spine's frame is the world's; Spine2 is turned 90 degrees about Y, so world X is its local Z;
+    // LeftArm inherits that turn: world Z is its local -X.
+    const auto rs = rotvec(spine), rc = rotvec(chest), ra = rotvec(arm);
+    CHECK(rs[0] == doctest::Approx(-0.008).epsilon(1e-3));
+    CHECK(std::fabs(rc[0]) < 1e-6);
+    CHECK(rc[2] == doctest::Approx(-0.012).epsilon(1e-3));
+    CHECK(ra[0] == doctest::Approx(-0.016).epsilon(1e-3));
+    fs::remove(path);
+}
+
+TEST_CASE("bake: unnamed joints with a user joint mapping file") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    std::vector<std::string> names;
+    const std::string path = tmp_path("bones.glb"), map = tmp_path("bones_map.json");
+    REQUIRE(write_file_atomic(path, skinned_glb(body, "", &names)));
+    Character c;
+    REQUIRE(import_character(path, {}, c));
+    BakeResult r;
+    REQUIRE(bake_character(m, c, {}, {}, r));
+    CHECK(r.report.alignment == "shape");  // no convention matches bone_0 ...
+    const char* canon[] = {"hips", "spine", "spine1", "spine2", "neck", "head", "clavicle_l", "shoulder_l", "elbow_l", "wrist_l",
+                           "clavicle_r", "shoulder_r", "elbow_r", "wrist_r", "hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r"};
+    std::string json = "{\"joints\": {";
+    for (size_t i = 0; i < std::size(canon); ++i) json += (i ? ", \"" : "\"") + std::string(canon[i]) + "\": \"" + names[i] + "\"";
+    json += "}}";
+    REQUIRE(write_file_atomic(map, json));
+    BakeOptions o;
+    o.joint_map_path = map;
+    REQUIRE(bake_character(m, c, o, {}, r));
+    CHECK(r.report.alignment == "skeleton");
+    CHECK(r.report.joint_convention == "user");
+    CHECK(r.report.pose_joints == 5);
+    check_semantics(r.report);
+    fs::remove(path), fs::remove(map);
+}
+
+namespace {
+struct CliRun {
+    int code;
+    std::string out;
+};
+CliRun cli(const std::string& args) {
+    const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " " + args + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    REQUIRE(p);
+    CliRun r{0, {}};
+    char buf[4096];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+    const int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+}  // namespace
+
+TEST_CASE("pneuma-bake bake and preview on the command line") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const std::string obj = tmp_path("cli.obj"), pnb = tmp_path("cli.pnb"), glb = tmp_path("cli.glb"), csv = tmp_path("cli.csv"),
+                      rep = tmp_path("cli_report"), posed = tmp_path("cli_posed.glb");
+    REQUIRE(write_file_atomic(obj, obj_text(body.vertices, body.triangles, 1.0, false)));
+    REQUIRE(write_file_atomic(csv, std::string("time_s,s,v\n0,0.5,0\n1.5,0.5,1.2\n3,0.5,0\n")));
+    CliRun r = cli("bake --model synthetic --character " + obj + " --out " + pnb + " --gltf " + glb + " --clip " + csv + " --report " + rep);
+    INFO(r.out);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("100%") != std::string::npos);  // progress bar on stderr
+    CHECK(fs::exists(pnb));
+    CHECK(fs::exists(glb));
+    const std::vector<uint8_t> js = read_all(rep + ".json");
+    const auto j = nlohmann::json::parse(js.begin(), js.end());
+    CHECK(j["path"] == "transfer");
+    CHECK(j["fidelity"]["max_volume_error"].get<double>() <= kVolumeTol);
+    CHECK(fs::exists(rep + ".txt"));
+    for (const char* kind : {"_chest.png", "_stomach.png"}) {
+        const std::vector<uint8_t> png = read_all(rep + kind);
+        REQUIRE(png.size() > 100);
+        CHECK(png[1] == 'P');
+        CHECK(png[2] == 'N');
+        CHECK(png[3] == 'G');
+        fs::remove(rep + kind);
+    }
+    r = cli("info " + pnb);
+    CHECK(r.code == 0);
+    CHECK(r.out.find("\"basis_count\": 3") != std::string::npos);
+    r = cli("preview --asset " + pnb + " --character " + obj + " --s 0.2 --v 2.5 --out " + posed);
+    CHECK(r.code == 0);
+    Character pc;
+    REQUIRE(import_character(posed, {}, pc));
+    CHECK(pc.vertex_count() == body.vertices.size() / 3);
+    // Errors: a learned model file (reader not in this build), a bad clip line, wrong asset.
+    r = cli("bake --model some.pnml --character " + obj + " --out " + pnb);
+    CHECK(r.code == 1);
+    CHECK(r.out.find("some.pnml") != std::string::npos);
+    REQUIRE(write_file_atomic(csv, std::string("0,0.5,0\n1,zero,1\n")));
+    r = cli("bake --model synthetic --character " + obj + " --out " + pnb + " --clip " + csv);
+    CHECK(r.code == 1);
+    CHECK(r.out.find(csv + ":2") != std::string::npos);
+    r = cli("preview --asset " + pnb + " --character " + tmp_path("nope.obj") + " --out " + posed);
+    CHECK(r.code == 1);
+    r = cli("bake --model synthetic --frobnicate 1");
+    CHECK(r.code == 1);
+    CHECK(r.out.find("unknown option --frobnicate") != std::string::npos);
+    for (const std::string& f : {obj, pnb, glb, csv, rep + ".json", rep + ".txt", posed}) fs::remove(f);
+}
+
+TEST_CASE("bake: glTF character with a body and a separate shirt primitive on another node") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    std::vector<float> sx;
+    std::vector<uint32_t> st, ssrc;
+    make_shirt(body, sx, st, ssrc);
+    // Two primitives: body on node 0 ("Body"), shirt on node 1 ("Shirt", translated by +0.1 m in
+    // y in the file, its vertices 0.1 m lower, so the world position is the same).
+    std::vector<float> x = body.vertices;
+    for (size_t i = 0; i < sx.size(); ++i) x.push_back(sx[i] - (i % 3 == 1 ? 0.1f : 0.f));
+    std::vector<uint32_t> tri = body.triangles;
+    const uint32_t nb = (uint32_t)(body.vertices.size() / 3);
+    for (uint32_t i : st) tri.push_back(i + nb);
+    Character c = character_from_vertices("two", x, tri);
+    c.format = CharacterFormat::Glb;
+    CharacterPrimitive p0 = c.primitives[0], p1 = p0;
+    p0.name = "Body/0", p0.node = 0, p0.mesh = 0, p0.vertex_count = nb, p0.index_count = (uint32_t)body.triangles.size();
+    p1.name = "Shirt/0", p1.node = 1, p1.mesh = 1, p1.first_vertex = nb, p1.vertex_count = (uint32_t)(sx.size() / 3);
+    p1.first_index = p0.index_count, p1.index_count = (uint32_t)st.size();
+    c.primitives = {p0, p1};
+    CharacterNode n0, n1;
+    n0.name = "Body", n1.name = "Shirt";
+    n1.translation = {0, 0.1, 0};
+    c.nodes = {n0, n1};
+    c.scene_roots = {0, 1};
+    GltfScene scene;
+    scene.character = &c;
+    std::vector<uint8_t> bytes;
+    REQUIRE(write_character_gltf(scene, {}, bytes));
+    const char* env = std::getenv("PNEUMA_GLTF_OUT");
+    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path();
+    const std::string in = (dir / "two_primitives.glb").string(), out = (dir / "two_primitives_breathing.glb").string();
+    REQUIRE(write_file_atomic(in, bytes));
+    Character back;
+    REQUIRE(import_character(in, {}, back));
+    REQUIRE(back.primitives.size() == 2);
+    REQUIRE(back.vertex_count() == c.vertex_count());
+    double err = 0;
+    for (uint32_t v = nb; v < back.vertex_count(); ++v)
+        err = std::max(err, (double)std::fabs(back.positions[v * 3 + 1] - sx[(v - nb) * 3 + 1]));
+    CHECK(err < 1e-5);  // node transform applied
+    BakeOutputs outs;
+    outs.pnb = tmp_path("two.pnb");
+    outs.gltf = out;
+    BakeResult r;
+    REQUIRE(bake_to_files(m, in, {}, {}, outs, {}, r));
+    check_semantics(r.report);
+    Glb g;
+    REQUIRE(parse_glb(read_all(out), g));
+    REQUIRE(g.json["meshes"].size() == 2);
+    for (int k = 0; k < 2; ++k) CHECK(g.json["meshes"][k]["primitives"][0]["targets"].size() == m.basis_count);
+    // The shirt follows the body beneath it.
+    Loaded l;
+    load(r.pnb, l);
+    const std::vector<float> d = runtime_delta(l.b, 0.5f, 3.f);
+    double gap = 0, mx = 0;
+    for (size_t i = 0; i < ssrc.size(); ++i) {
+        double e = 0, q = 0;
+        for (int k = 0; k < 3; ++k) {
+            const double a = d[(nb + i) * 3 + k], b = d[size_t(ssrc[i]) * 3 + k];
+            e += (a - b) * (a - b), q += b * b;
+        }
+        gap = std::max(gap, std::sqrt(e)), mx = std::max(mx, std::sqrt(q));
+    }
+    MESSAGE("separate shirt primitive: max |shirt - body beneath| " << gap * 1e3 << " mm of " << mx * 1e3 << " mm");
+    CHECK(gap < 0.25 * mx);
+    fs::remove(outs.pnb);
+    if (!env) fs::remove(in), fs::remove(out);
+}
