@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "pneuma/baker/bake.hpp"
+#include "pneuma/baker/learned_view.hpp"
 
 namespace pneuma::tool {
 
@@ -36,7 +37,7 @@ bool parse_axis(const std::string& s, baker::Axis& a) {
 }
 
 const char* kUsage =
-    "usage: pneuma-bake bake --model synthetic --character C.glb|.gltf|.obj --out O.pnb\n"
+    "usage: pneuma-bake bake --model M.pnml|synthetic --character C.glb|.gltf|.obj --out O.pnb\n"
     "         [--gltf O.glb|.gltf] [--clip breath.csv] [--report PREFIX] [--joint-map map.json]\n"
     "         [--up +y|-y|+x|-x|+z|-z] [--forward AXIS] [--unit-scale F] [--path auto|exact|transfer]\n"
     "         [--no-calibrate] [--table auto|linear|bicubic] [--sparsity-mm F] [--quantization-mm F]\n"
@@ -97,10 +98,8 @@ int cmd_bake(const Args& args) {
     baker::BreathingModelView model;
     if (model_path == "synthetic") {
         model = baker::make_synthetic_model();
-    } else {
-        // The learned-model reader (.pnml) lands with the learn command; until then only the
-        // built-in synthetic model can be baked from the command line.
-        return fail("bake: " + model_path + ": reading learned models (.pnml) is not available in this build; use --model synthetic");
+    } else if (baker::Status s = baker::load_model_view(model_path, model); !s) {
+        return fail("bake: " + s.message());
     }
     if (!clip.empty())
         if (baker::Status s = baker::load_breath_csv(clip, outs.clip); !s) return fail(s.message());
