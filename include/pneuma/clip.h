@@ -259,7 +259,8 @@ uint32_t pn_breath_gen_step(pn_breath_gen* g, const pn_breath_params* p, float d
 #define PN_NPC_FADING 4u      /* a crossfade is in progress */
 
 /* Per-NPC playback state: current source (a clip, or the procedural generator when clip is
- * null), the source fading out, controls, cursor and generator. At most 128 bytes (asserted).
+ * null), the source fading out, controls, cursor and generator: 128 bytes on 64-bit targets
+ * (static_assert: at most 128).
  * Plain data: initialise with pn_breath_npc_init, then change sources with the functions
  * below; the control fields may be written directly. */
 typedef struct pn_breath_npc {
