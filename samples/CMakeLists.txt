@@ -8,11 +8,17 @@ add_executable(pneuma_sample_c_api c_api/main.c)
 target_link_libraries(pneuma_sample_c_api PRIVATE pneuma::runtime)
 set_target_properties(pneuma_sample_c_api PROPERTIES C_STANDARD 11 LINKER_LANGUAGE CXX)
 
+add_executable(pneuma_sample_breath_crowd breath_crowd/main.c)
+target_link_libraries(pneuma_sample_breath_crowd PRIVATE pneuma::runtime)
+set_target_properties(pneuma_sample_breath_crowd PROPERTIES C_STANDARD 11 LINKER_LANGUAGE CXX)
+
 if(PNEUMA_BUILD_TESTS)
   if(PNEUMA_BUILD_BAKER)
     add_test(NAME "sample: quickstart" COMMAND pneuma_quickstart ${CMAKE_CURRENT_BINARY_DIR}/quickstart_out)
   endif()
   add_test(NAME "sample: c_api" COMMAND pneuma_sample_c_api ${PROJECT_SOURCE_DIR}/tests/data/golden_v1.pnb)
+  add_test(NAME "sample: breath_crowd" COMMAND pneuma_sample_breath_crowd ${PROJECT_SOURCE_DIR}/tests/data/golden_v1.pnb
+    ${PROJECT_SOURCE_DIR}/tests/data/golden_clip_v1.pnc)
 endif()
 
 if(PNEUMA_BUILD_VULKAN)
