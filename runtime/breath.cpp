@@ -438,10 +438,17 @@ void pn_breath_npc_init(pn_breath_npc* npc, uint32_t seed) {
 }
 
 static void start_fade(pn_breath_npc* npc, float fade_s) {
-    // The current source becomes the one fading out; an older fading source is dropped.
-    npc->from_clip = npc->clip;
-    npc->from_time = npc->time;
-    npc->flags = (npc->flags & PN_NPC_LOOP) ? PN_NPC_FROM_LOOP : 0u;
+    // The state holds two sources. Mid-fade, the one with the larger blend weight stays as the
+    // source fading out and the other is dropped, so the output steps by at most half the
+    // difference between the two older sources (none outside a fade).
+    const bool keep_from = (npc->flags & PN_NPC_FADING) != 0 && ease(npc->fade) < 0.5f;
+    if (keep_from) {
+        npc->flags &= PN_NPC_FROM_LOOP;
+    } else {
+        npc->from_clip = npc->clip;
+        npc->from_time = npc->time;
+        npc->flags = (npc->flags & PN_NPC_LOOP) ? PN_NPC_FROM_LOOP : 0u;
+    }
     if (fade_s > 0.f) {
         npc->fade = 0.f;
         npc->fade_rate = 1.f / fade_s;
@@ -449,6 +456,8 @@ static void start_fade(pn_breath_npc* npc, float fade_s) {
     } else {
         npc->fade = 1.f;
         npc->fade_rate = 0.f;
+        npc->from_clip = nullptr;
+        npc->flags &= ~(uint32_t)PN_NPC_FROM_LOOP;
     }
 }
 
@@ -468,6 +477,22 @@ pn_result pn_breath_npc_play_procedural(pn_breath_npc* npc, float fade_s) {
     if (!npc) return PN_ERROR_NULL_ARGUMENT;
     if (!isfinite(fade_s) || fade_s < 0.f) return PN_ERROR_BAD_VALUE;
     if (!npc->clip) return PN_OK;  // already procedural
+    if ((npc->flags & PN_NPC_FADING) != 0 && !npc->from_clip) {
+        // Back to the generator that is fading out: reverse the fade from the current blend
+        // (smoothstep is symmetric, so the output does not step).
+        npc->from_clip = npc->clip;
+        npc->from_time = npc->time;
+        npc->flags = ((npc->flags & PN_NPC_LOOP) ? PN_NPC_FROM_LOOP : 0u) | PN_NPC_FADING;
+        npc->clip = nullptr;
+        npc->fade = 1.f - npc->fade;
+        npc->fade_rate = fade_s > 0.f ? 1.f / fade_s : 0.f;
+        if (!(fade_s > 0.f)) {
+            npc->fade = 1.f;
+            npc->from_clip = nullptr;
+            npc->flags = 0u;
+        }
+        return PN_OK;
+    }
     start_fade(npc, fade_s);
     npc->clip = nullptr;
     return PN_OK;

@@ -268,20 +268,96 @@ TEST_CASE("crossfades are continuous and end on the new source; controls act sep
     // Deep breathing peaks near 0.8 L/s: 1/60 s moves at most ~0.02 L; a cut would jump ~1 L.
     CHECK(worst_jump < 0.05);
 
-    // A switch mid-fade: the source fading out is dropped, the new fade runs from the current
-    // source and ends on the new one.
+    // Switches mid-fade. The state holds two sources: the older one with the larger blend
+    // weight is kept, so the output steps by at most half the difference between the two.
+    auto run = [&](pn_breath_npc& m, int frames, float& worst, pn_breath_output& last) {
+        for (int i = 0; i < frames; ++i) {
+            REQUIRE(pn_breath_npc_update(&m, &rest, dt, &out, nullptr, 0) == PN_OK);
+            worst = std::max(worst, std::fabs(out.v - last.v));
+            last = out;
+        }
+    };
+    // |clip a - generator| at the NPC's current state: what a switch may step by, at most half.
+    auto spread = [&](const pn_breath_npc& m) {
+        float va, vg, sg;
+        pn_clip_sample(&a.clip, m.time, 1, nullptr, &va, nullptr);
+        pn_breath_gen g = m.gen;
+        pn_breath_gen_step(&g, &rest, 0.f, &vg, &sg, nullptr, nullptr, 0);
+        return std::fabs(va - a.clip.info->rest_level_l - vg);
+    };
+    auto switch_step = [&](pn_breath_npc& m, pn_breath_output& last) {
+        REQUIRE(pn_breath_npc_update(&m, &rest, dt, &out, nullptr, 0) == PN_OK);
+        const float step = std::fabs(out.v - last.v);
+        last = out;
+        return step;
+    };
     {
+        // procedural -> a (2 s); at 70% a -> b: a dominates and stays as the source fading out.
         pn_breath_npc m;
         pn_breath_npc_init(&m, 21);
-        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);  // procedural -> a
-        for (int i = 0; i < 60; ++i) REQUIRE(pn_breath_npc_update(&m, &rest, dt, &out, nullptr, 0) == PN_OK);
+        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);
+        pn_breath_output last;
+        REQUIRE(pn_breath_npc_update(&m, &rest, 0.f, &last, nullptr, 0) == PN_OK);
+        float worst = 0;
+        run(m, 84, worst, last);
         CHECK((m.flags & PN_NPC_FADING) != 0);
-        REQUIRE(pn_breath_npc_play_clip(&m, &b.clip, 2.f, 1.f, 1) == PN_OK);  // a -> b, mid-fade
+        const float w = m.fade * m.fade * (3 - 2 * m.fade), d1 = spread(m);
+        REQUIRE(pn_breath_npc_play_clip(&m, &b.clip, 2.f, 1.f, 1) == PN_OK);
         CHECK(m.from_clip == &a.clip);
-        for (int i = 0; i < 90; ++i) REQUIRE(pn_breath_npc_update(&m, nullptr, dt, &out, nullptr, 0) == PN_OK);
+        const float step = switch_step(m, last);
+        MESSAGE("switch at blend weight " << w << ": step " << step << " L, sources " << d1 << " L apart");
+        CHECK(step <= (1 - w) * d1 + 0.03f);
+        run(m, 89, worst, last);
         CHECK((m.flags & PN_NPC_FADING) == 0);
         pn_clip_sample(&b.clip, m.time, 1, nullptr, &vb, nullptr);
         CHECK(out.v == doctest::Approx(vb - b.clip.info->rest_level_l).epsilon(1e-5));
+        MESSAGE("a -> b at 70% of procedural -> a: largest per-frame change besides the switch " << worst << " L");
+        CHECK(worst < 0.05);
+    }
+    {
+        // procedural -> a (2 s); at 30% a -> b: the generator dominates and stays.
+        pn_breath_npc m;
+        pn_breath_npc_init(&m, 22);
+        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);
+        pn_breath_output last;
+        REQUIRE(pn_breath_npc_update(&m, &rest, 0.f, &last, nullptr, 0) == PN_OK);
+        float worst = 0;
+        run(m, 36, worst, last);
+        const float w = m.fade * m.fade * (3 - 2 * m.fade), d1 = spread(m);
+        REQUIRE(pn_breath_npc_play_clip(&m, &b.clip, 2.f, 1.f, 1) == PN_OK);
+        CHECK(m.from_clip == nullptr);
+        CHECK((m.flags & PN_NPC_FADING) != 0);
+        const float step = switch_step(m, last);
+        MESSAGE("switch at blend weight " << w << ": step " << step << " L, sources " << d1 << " L apart");
+        CHECK(step <= w * d1 + 0.03f);
+        run(m, 89, worst, last);
+        CHECK((m.flags & PN_NPC_FADING) == 0);
+        CHECK(m.clip == &b.clip);
+        MESSAGE("a -> b at 30% of procedural -> a: largest per-frame change besides the switch " << worst << " L");
+        CHECK(worst < 0.05);
+    }
+    {
+        // procedural -> a (2 s), then back to procedural at 40%: the fade reverses, no step.
+        pn_breath_npc m;
+        pn_breath_npc_init(&m, 23);
+        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);
+        pn_breath_output last;
+        REQUIRE(pn_breath_npc_update(&m, &rest, 0.f, &last, nullptr, 0) == PN_OK);
+        float worst = 0;
+        run(m, 48, worst, last);
+        const float before = last.v;
+        const float fade = m.fade;
+        REQUIRE(pn_breath_npc_play_procedural(&m, 2.f) == PN_OK);
+        CHECK(m.clip == nullptr);
+        CHECK(m.from_clip == &a.clip);
+        CHECK(m.fade == doctest::Approx(1.f - fade));
+        REQUIRE(pn_breath_npc_update(&m, &rest, 0.f, &out, nullptr, 0) == PN_OK);
+        CHECK(out.v == doctest::Approx(before).epsilon(1e-5));
+        run(m, 120, worst, last);
+        CHECK((m.flags & PN_NPC_FADING) == 0);
+        CHECK(m.from_clip == nullptr);
+        MESSAGE("procedural -> a, back at 40%: largest per-frame change " << worst << " L");
+        CHECK(worst < 0.05);
     }
 
     // Chest share control: weight 0 = source, 1 = control, between = blend.

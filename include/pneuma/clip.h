@@ -301,11 +301,15 @@ void pn_breath_npc_init(pn_breath_npc* npc, uint32_t seed);
 
 /* Switches to `clip` starting at clip time `offset_s` (the per-NPC time offset), crossfading
  * from the current source over `fade_s` seconds (0 = cut). `loop` nonzero loops the clip,
- * otherwise it holds its last value. Returns PN_ERROR_NULL_ARGUMENT / PN_ERROR_BAD_VALUE. */
+ * otherwise it holds its last value. Returns PN_ERROR_NULL_ARGUMENT / PN_ERROR_BAD_VALUE.
+ * Called mid-fade, the older source with the larger blend weight becomes the one fading out
+ * and the other is dropped (the state holds two sources): v and s step by at most half the
+ * difference between those two. */
 pn_result pn_breath_npc_play_clip(pn_breath_npc* npc, const pn_clip* clip, float offset_s, float fade_s, int loop);
 
 /* Switches to the procedural generator (its breathing continues from its current state),
- * crossfading over `fade_s` seconds. */
+ * crossfading over `fade_s` seconds. Called while the generator is the source fading out, the
+ * fade reverses from the current blend, without a step. No effect when already procedural. */
 pn_result pn_breath_npc_play_procedural(pn_breath_npc* npc, float fade_s);
 
 /* Jumps the current clip to clip time t (forwards or backwards); no events are reported for
