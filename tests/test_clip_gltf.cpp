@@ -1,6 +1,6 @@
 // A clip resampled into glTF morph-weight keyframes for a baked character: per-basis weights
 // equal pn_weights at the clip's (s, v), and the collapsed A/B pair reproduces the full
-// evaluation. (Writing the glTF file belongs to the baker's glTF output, which is pending.)
+// evaluation. (The tinygltf animation itself: test_clip_gltf_write.cpp.)
 #include <doctest/doctest.h>
 
 #include <algorithm>

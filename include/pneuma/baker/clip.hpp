@@ -173,8 +173,9 @@ struct MorphWeightsAnimation {
     std::vector<float> target_a, target_b;
     std::vector<uint32_t> affected;
 };
-// The weights animation of `clip` played on `baked`. The glTF file writing itself belongs to
-// the baker's glTF output (pending); this produces the sampler input and output arrays.
+// The weights animation of `clip` played on `baked`: the sampler input and output arrays.
+// append_clip_animation (pneuma/baker/clip_gltf.hpp, in pneuma::baker) writes them into a
+// tinygltf model as an animation with a weights channel.
 Status clip_morph_weights(const pn_clip& clip, const pn_baked& baked, const MorphWeightsOptions& options,
                           MorphWeightsAnimation& out);
 
