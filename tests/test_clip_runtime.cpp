@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "alloc_counter.hpp"
 #include "clip_support.hpp"
@@ -450,4 +452,34 @@ TEST_CASE("loading, sampling and NPC playback allocate nothing") {
     CHECK(std::isfinite(sink));
     CHECK(allocations == 0);
     if (!malloc_hooks_active()) MESSAGE("malloc hooks inactive (sanitizer build): only operator new counted");
+}
+
+TEST_CASE("one clip and one params struct, many threads, identical results") {
+    ClipAsset a;
+    REQUIRE(procedural_clip(a, PN_BREATH_REST, 30.f));
+    pn_breath_params p;
+    pn_breath_params_preset(PN_BREATH_EXERTION, &p);
+    // Each thread plays its own NPCs (clip, then a crossfade to the generator) on the shared,
+    // read-only clip and params; the result must not depend on who else is playing.
+    auto play = [&](uint32_t first, std::vector<float>& trace) {
+        for (uint32_t i = first; i < first + 4; ++i) {
+            pn_breath_npc npc;
+            pn_breath_npc_init(&npc, i);
+            pn_breath_npc_play_clip(&npc, &a.clip, 0.5f * i, 0.f, 1);
+            pn_breath_output out;
+            for (int f = 0; f < 1200; ++f) {
+                if (f == 600) pn_breath_npc_play_procedural(&npc, 1.f);
+                pn_breath_npc_update(&npc, &p, 1 / 60.f, &out, nullptr, 0);
+                trace.push_back(out.v);
+                trace.push_back(out.s);
+            }
+        }
+    };
+    constexpr int kThreads = 4;
+    std::vector<std::vector<float>> expected(kThreads), got(kThreads);
+    for (int t = 0; t < kThreads; ++t) play(uint32_t(t * 4), expected[t]);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t) threads.emplace_back([&, t] { play(uint32_t(t * 4), got[t]); });
+    for (auto& th : threads) th.join();
+    for (int t = 0; t < kThreads; ++t) CHECK(got[t] == expected[t]);
 }
