@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "alloc_counter.hpp"
 #include "clip_support.hpp"
@@ -268,20 +270,96 @@ TEST_CASE("crossfades are continuous and end on the new source; controls act sep
     // Deep breathing peaks near 0.8 L/s: 1/60 s moves at most ~0.02 L; a cut would jump ~1 L.
     CHECK(worst_jump < 0.05);
 
-    // A switch mid-fade: the source fading out is dropped, the new fade runs from the current
-    // source and ends on the new one.
+    // Switches mid-fade. The state holds two sources: the older one with the larger blend
+    // weight is kept, so the output steps by at most half the difference between the two.
+    auto run = [&](pn_breath_npc& m, int frames, float& worst, pn_breath_output& last) {
+        for (int i = 0; i < frames; ++i) {
+            REQUIRE(pn_breath_npc_update(&m, &rest, dt, &out, nullptr, 0) == PN_OK);
+            worst = std::max(worst, std::fabs(out.v - last.v));
+            last = out;
+        }
+    };
+    // |clip a - generator| at the NPC's current state: what a switch may step by, at most half.
+    auto spread = [&](const pn_breath_npc& m) {
+        float va, vg, sg;
+        pn_clip_sample(&a.clip, m.time, 1, nullptr, &va, nullptr);
+        pn_breath_gen g = m.gen;
+        pn_breath_gen_step(&g, &rest, 0.f, &vg, &sg, nullptr, nullptr, 0);
+        return std::fabs(va - a.clip.info->rest_level_l - vg);
+    };
+    auto switch_step = [&](pn_breath_npc& m, pn_breath_output& last) {
+        REQUIRE(pn_breath_npc_update(&m, &rest, dt, &out, nullptr, 0) == PN_OK);
+        const float step = std::fabs(out.v - last.v);
+        last = out;
+        return step;
+    };
     {
+        // procedural -> a (2 s); at 70% a -> b: a dominates and stays as the source fading out.
         pn_breath_npc m;
         pn_breath_npc_init(&m, 21);
-        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);  // procedural -> a
-        for (int i = 0; i < 60; ++i) REQUIRE(pn_breath_npc_update(&m, &rest, dt, &out, nullptr, 0) == PN_OK);
+        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);
+        pn_breath_output last;
+        REQUIRE(pn_breath_npc_update(&m, &rest, 0.f, &last, nullptr, 0) == PN_OK);
+        float worst = 0;
+        run(m, 84, worst, last);
         CHECK((m.flags & PN_NPC_FADING) != 0);
-        REQUIRE(pn_breath_npc_play_clip(&m, &b.clip, 2.f, 1.f, 1) == PN_OK);  // a -> b, mid-fade
+        const float w = m.fade * m.fade * (3 - 2 * m.fade), d1 = spread(m);
+        REQUIRE(pn_breath_npc_play_clip(&m, &b.clip, 2.f, 1.f, 1) == PN_OK);
         CHECK(m.from_clip == &a.clip);
-        for (int i = 0; i < 90; ++i) REQUIRE(pn_breath_npc_update(&m, nullptr, dt, &out, nullptr, 0) == PN_OK);
+        const float step = switch_step(m, last);
+        MESSAGE("switch at blend weight " << w << ": step " << step << " L, sources " << d1 << " L apart");
+        CHECK(step <= (1 - w) * d1 + 0.03f);
+        run(m, 89, worst, last);
         CHECK((m.flags & PN_NPC_FADING) == 0);
         pn_clip_sample(&b.clip, m.time, 1, nullptr, &vb, nullptr);
         CHECK(out.v == doctest::Approx(vb - b.clip.info->rest_level_l).epsilon(1e-5));
+        MESSAGE("a -> b at 70% of procedural -> a: largest per-frame change besides the switch " << worst << " L");
+        CHECK(worst < 0.05);
+    }
+    {
+        // procedural -> a (2 s); at 30% a -> b: the generator dominates and stays.
+        pn_breath_npc m;
+        pn_breath_npc_init(&m, 22);
+        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);
+        pn_breath_output last;
+        REQUIRE(pn_breath_npc_update(&m, &rest, 0.f, &last, nullptr, 0) == PN_OK);
+        float worst = 0;
+        run(m, 36, worst, last);
+        const float w = m.fade * m.fade * (3 - 2 * m.fade), d1 = spread(m);
+        REQUIRE(pn_breath_npc_play_clip(&m, &b.clip, 2.f, 1.f, 1) == PN_OK);
+        CHECK(m.from_clip == nullptr);
+        CHECK((m.flags & PN_NPC_FADING) != 0);
+        const float step = switch_step(m, last);
+        MESSAGE("switch at blend weight " << w << ": step " << step << " L, sources " << d1 << " L apart");
+        CHECK(step <= w * d1 + 0.03f);
+        run(m, 89, worst, last);
+        CHECK((m.flags & PN_NPC_FADING) == 0);
+        CHECK(m.clip == &b.clip);
+        MESSAGE("a -> b at 30% of procedural -> a: largest per-frame change besides the switch " << worst << " L");
+        CHECK(worst < 0.05);
+    }
+    {
+        // procedural -> a (2 s), then back to procedural at 40%: the fade reverses, no step.
+        pn_breath_npc m;
+        pn_breath_npc_init(&m, 23);
+        REQUIRE(pn_breath_npc_play_clip(&m, &a.clip, 0.f, 2.f, 1) == PN_OK);
+        pn_breath_output last;
+        REQUIRE(pn_breath_npc_update(&m, &rest, 0.f, &last, nullptr, 0) == PN_OK);
+        float worst = 0;
+        run(m, 48, worst, last);
+        const float before = last.v;
+        const float fade = m.fade;
+        REQUIRE(pn_breath_npc_play_procedural(&m, 2.f) == PN_OK);
+        CHECK(m.clip == nullptr);
+        CHECK(m.from_clip == &a.clip);
+        CHECK(m.fade == doctest::Approx(1.f - fade));
+        REQUIRE(pn_breath_npc_update(&m, &rest, 0.f, &out, nullptr, 0) == PN_OK);
+        CHECK(out.v == doctest::Approx(before).epsilon(1e-5));
+        run(m, 120, worst, last);
+        CHECK((m.flags & PN_NPC_FADING) == 0);
+        CHECK(m.from_clip == nullptr);
+        MESSAGE("procedural -> a, back at 40%: largest per-frame change " << worst << " L");
+        CHECK(worst < 0.05);
     }
 
     // Chest share control: weight 0 = source, 1 = control, between = blend.
@@ -374,4 +452,34 @@ TEST_CASE("loading, sampling and NPC playback allocate nothing") {
     CHECK(std::isfinite(sink));
     CHECK(allocations == 0);
     if (!malloc_hooks_active()) MESSAGE("malloc hooks inactive (sanitizer build): only operator new counted");
+}
+
+TEST_CASE("one clip and one params struct, many threads, identical results") {
+    ClipAsset a;
+    REQUIRE(procedural_clip(a, PN_BREATH_REST, 30.f));
+    pn_breath_params p;
+    pn_breath_params_preset(PN_BREATH_EXERTION, &p);
+    // Each thread plays its own NPCs (clip, then a crossfade to the generator) on the shared,
+    // read-only clip and params; the result must not depend on who else is playing.
+    auto play = [&](uint32_t first, std::vector<float>& trace) {
+        for (uint32_t i = first; i < first + 4; ++i) {
+            pn_breath_npc npc;
+            pn_breath_npc_init(&npc, i);
+            pn_breath_npc_play_clip(&npc, &a.clip, 0.5f * i, 0.f, 1);
+            pn_breath_output out;
+            for (int f = 0; f < 1200; ++f) {
+                if (f == 600) pn_breath_npc_play_procedural(&npc, 1.f);
+                pn_breath_npc_update(&npc, &p, 1 / 60.f, &out, nullptr, 0);
+                trace.push_back(out.v);
+                trace.push_back(out.s);
+            }
+        }
+    };
+    constexpr int kThreads = 4;
+    std::vector<std::vector<float>> expected(kThreads), got(kThreads);
+    for (int t = 0; t < kThreads; ++t) play(uint32_t(t * 4), expected[t]);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t) threads.emplace_back([&, t] { play(uint32_t(t * 4), got[t]); });
+    for (auto& th : threads) th.join();
+    for (int t = 0; t < kThreads; ++t) CHECK(got[t] == expected[t]);
 }

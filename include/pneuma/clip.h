@@ -259,7 +259,8 @@ uint32_t pn_breath_gen_step(pn_breath_gen* g, const pn_breath_params* p, float d
 #define PN_NPC_FADING 4u      /* a crossfade is in progress */
 
 /* Per-NPC playback state: current source (a clip, or the procedural generator when clip is
- * null), the source fading out, controls, cursor and generator. At most 128 bytes (asserted).
+ * null), the source fading out, controls, cursor and generator: 128 bytes on 64-bit targets
+ * (static_assert: at most 128).
  * Plain data: initialise with pn_breath_npc_init, then change sources with the functions
  * below; the control fields may be written directly. */
 typedef struct pn_breath_npc {
@@ -300,11 +301,15 @@ void pn_breath_npc_init(pn_breath_npc* npc, uint32_t seed);
 
 /* Switches to `clip` starting at clip time `offset_s` (the per-NPC time offset), crossfading
  * from the current source over `fade_s` seconds (0 = cut). `loop` nonzero loops the clip,
- * otherwise it holds its last value. Returns PN_ERROR_NULL_ARGUMENT / PN_ERROR_BAD_VALUE. */
+ * otherwise it holds its last value. Returns PN_ERROR_NULL_ARGUMENT / PN_ERROR_BAD_VALUE.
+ * Called mid-fade, the older source with the larger blend weight becomes the one fading out
+ * and the other is dropped (the state holds two sources): v and s step by at most half the
+ * difference between those two. */
 pn_result pn_breath_npc_play_clip(pn_breath_npc* npc, const pn_clip* clip, float offset_s, float fade_s, int loop);
 
 /* Switches to the procedural generator (its breathing continues from its current state),
- * crossfading over `fade_s` seconds. */
+ * crossfading over `fade_s` seconds. Called while the generator is the source fading out, the
+ * fade reverses from the current blend, without a step. No effect when already procedural. */
 pn_result pn_breath_npc_play_procedural(pn_breath_npc* npc, float fade_s);
 
 /* Jumps the current clip to clip time t (forwards or backwards); no events are reported for
