@@ -77,7 +77,7 @@ Status write_pictures(const RiggedBody& tmpl, const PictureOptions& o, const std
                     : tmpl.face_region[f] == R_STOMACH ? Rgb{0.30f, 0.50f, 0.90f} : Rgb{0.80f, 0.78f, 0.75f};
         const std::vector<Rgb> regions = vertex_colors_from_faces(tmpl, fc);
         char title[128];
-        std::snprintf(title, sizeof title, "breathing regions: chest (red) / stomach (blue), split at y = %.3f m", tmpl.split_y);
+        std::snprintf(title, sizeof title, "regions: chest (red), stomach (blue), split y = %.3f m", tmpl.split_y);
         pic.title = title;
         pic.colors = regions;
         if (Status s = save("template_regions.png", render_body_views(pic)); !s) return s;
