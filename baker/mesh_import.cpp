@@ -305,9 +305,12 @@ Status import_template(const std::string& path, const TemplateImportOptions& opt
         if (Status s = read_obj_mesh(path, options, mesh); !s) return s;
         return rig_imported_mesh(std::move(mesh), options, base, out);
     }
-    if (ext == ".glb" || ext == "gltf")
-        return Status::error(path + ": glTF templates are not supported yet; export the body as OBJ");
-    return Status::error(path + ": unknown template format (expected .obj)");
+    if (ext == ".glb" || ext == "gltf") {
+        TriMesh mesh;
+        if (Status s = read_gltf_mesh(path, mesh); !s) return s;
+        return rig_imported_mesh(std::move(mesh), options, base, out);
+    }
+    return Status::error(path + ": unknown template format (expected .obj, .gltf or .glb)");
 }
 
 }  // namespace pneuma::baker

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <cstdio>
+#include <cstring>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -311,4 +312,69 @@ TEST_CASE("pneuma-bake synth: progress bar on stderr, corpus on disk, clear erro
     CHECK(slurp(err).find("--subjects") != std::string::npos);
     fs::remove_all(dir);
     fs::remove(err);
+}
+
+TEST_CASE("any template: a GLB body (node scale to centimetres, welded seams) is imported and rigged") {
+    const RiggedBody& t = default_template();
+    // A GLB of the default body: positions in metres, the node scales them to centimetres, and
+    // the first 100 vertices are duplicated (as an exporter splits them at a UV seam).
+    const size_t nv = t.mesh.positions.size(), dup = 100;
+    std::vector<float> pos;
+    for (size_t i = 0; i < nv + dup; ++i) {
+        const Vec3& p = t.mesh.positions[i < nv ? i : i - nv];
+        pos.insert(pos.end(), {float(p.x), float(p.y), float(p.z)});
+    }
+    std::vector<uint32_t> idx;
+    for (const Triangle& tri : t.mesh.triangles)
+        for (uint32_t v : tri) idx.push_back(v < dup && (&tri - t.mesh.triangles.data()) % 2 ? uint32_t(nv + v) : v);
+    std::vector<uint8_t> bin(pos.size() * 4 + idx.size() * 4);
+    std::memcpy(bin.data(), pos.data(), pos.size() * 4);
+    std::memcpy(bin.data() + pos.size() * 4, idx.data(), idx.size() * 4);
+    json doc = {{"asset", {{"version", "2.0"}}},
+                {"scene", 0},
+                {"scenes", {{{"nodes", {0}}}}},
+                {"nodes", {{{"mesh", 0}, {"scale", {100.0, 100.0, 100.0}}}}},
+                {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
+                {"buffers", {{{"byteLength", bin.size()}}}},
+                {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", pos.size() * 4}},
+                                 {{"buffer", 0}, {"byteOffset", pos.size() * 4}, {"byteLength", idx.size() * 4}}}},
+                {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", nv + dup}, {"type", "VEC3"}},
+                               {{"bufferView", 1}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}}}}};
+    std::string js = doc.dump();
+    while (js.size() % 4) js += ' ';
+    std::vector<uint8_t> glb;
+    auto u32 = [&](uint32_t v) { for (int i = 0; i < 4; ++i) glb.push_back(uint8_t(v >> (8 * i))); };
+    glb.insert(glb.end(), {'g', 'l', 'T', 'F'});
+    u32(2);
+    u32(uint32_t(12 + 8 + js.size() + 8 + bin.size()));
+    u32(uint32_t(js.size()));
+    u32(0x4E4F534A);
+    glb.insert(glb.end(), js.begin(), js.end());
+    u32(uint32_t(bin.size()));
+    u32(0x004E4942);
+    glb.insert(glb.end(), bin.begin(), bin.end());
+    const std::string dir = temp_dir("glb");
+    fs::create_directories(dir);
+    REQUIRE(write_file_atomic(dir + "/body.glb", glb).ok());
+    TriMesh m;
+    REQUIRE(read_gltf_mesh(dir + "/body.glb", m).ok());
+    CHECK(m.positions.size() == nv);  // the seam duplicates are welded
+    CHECK(std::fabs(m.positions[5].y - 100 * t.mesh.positions[5].y) < 1e-3);
+    RiggedBody b;
+    const Status s = import_template(dir + "/body.glb", TemplateImportOptions{}, b);
+    REQUIRE_MESSAGE(s.ok(), s.message());
+    CHECK(b.landmarks.stature == doctest::Approx(t.landmarks.stature).epsilon(1e-3));  // centimetres detected
+    std::array<int, PART_COUNT> count{};
+    for (uint8_t p : b.face_part) ++count[p];
+    for (int p = 0; p < PART_COUNT; ++p) {
+        INFO(part_name(p));
+        CHECK(count[p] > 0);
+    }
+    // Truncated file: clear error naming it.
+    glb.resize(glb.size() - 50);
+    REQUIRE(write_file_atomic(dir + "/cut.glb", glb).ok());
+    const Status bad = read_gltf_mesh(dir + "/cut.glb", m);
+    CHECK(!bad.ok());
+    CHECK(bad.message().find("cut.glb") != std::string::npos);
+    fs::remove_all(dir);
 }

@@ -10,7 +10,7 @@ namespace pneuma::tool {
 
 int cmd_render(const Args& args) {
     const char* usage =
-        "usage: pneuma-bake render --out DIR [--template MESH.obj] [--seed S] [--subjects N] [--height PX] [--quiet]";
+        "usage: pneuma-bake render --out DIR [--template MESH.obj|.gltf|.glb] [--seed S] [--subjects N] [--height PX] [--quiet]";
     baker::PictureOptions opt;
     std::string out, template_path;
     bool quiet = false;

@@ -1,4 +1,4 @@
-// "Any template": a user's closed body mesh (OBJ; glTF once the glTF importer is merged) turned into a rigged template
+// "Any template": a user's closed body mesh (OBJ or glTF/GLB) turned into a rigged template
 // with the same structure as the default body (joints, landmarks, 19 parts, chest / stomach
 // regions, skin weights), so synth and render work on a lab's own mesh.
 //
@@ -35,8 +35,13 @@ Status read_obj_mesh(const std::string& path, const TemplateImportOptions& optio
 // landmarks, and rigs the mesh (rig_body). `name` is the file name.
 Status rig_imported_mesh(TriMesh mesh, const TemplateImportOptions& options, const std::string& name, RiggedBody& out);
 
-// read_obj_mesh (.obj), then rig_imported_mesh. glTF / GLB templates are not read yet (the glTF
-// importer lives on the gltf branch): the error says so.
+// Reads every triangle primitive of a glTF 2.0 file (.gltf with embedded or external buffers,
+// or .glb) into one mesh: POSITION and indices, node transforms (matrix or TRS) applied, one
+// scene. Geometry only: materials, skins and images are ignored; Draco-compressed
+// primitives are refused with a message.
+Status read_gltf_mesh(const std::string& path, TriMesh& out);
+
+// read_obj_mesh (.obj) or read_gltf_mesh (.gltf, .glb), then rig_imported_mesh.
 Status import_template(const std::string& path, const TemplateImportOptions& options, RiggedBody& out);
 
 }  // namespace pneuma::baker
