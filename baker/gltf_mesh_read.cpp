@@ -152,6 +152,7 @@ Status read_gltf_mesh(const std::string& path, TriMesh& out) {
             const json& view = views.at(acc["bufferView"].get<size_t>());
             const size_t buf = view.at("buffer");
             if (buf >= buffers.size()) return Status::error(path + ": bufferView names buffer " + std::to_string(buf) + ", which is missing");
+            if (count > buffers[buf].size()) return Status::error(path + ": accessor " + std::to_string(a) + " count exceeds its buffer");
             const size_t offset = view.value("byteOffset", size_t(0)) + acc.value("byteOffset", size_t(0));
             const size_t stride = view.value("byteStride", size_t(comps * csize));
             const size_t view_end = view.value("byteOffset", size_t(0)) + view.at("byteLength").get<size_t>();

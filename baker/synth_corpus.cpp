@@ -254,6 +254,12 @@ Status read_ply_mesh(const std::string& path, TriMesh& out) {
             if (e.name == "face" && p.list && (p.name == "vertex_indices" || p.name == "vertex_index")) iface = i;
         }
         if (e.name == "vertex" && (ix < 0 || iy < 0 || iz < 0)) return Status::error(path + ": vertex element needs x, y and z");
+        // Refuse counts the file cannot hold before allocating for them (hostile headers).
+        size_t min_row = 0;
+        for (const Prop& p : e.props) min_row += binary ? size_t(type_size(p.list ? p.count_type : p.type)) : 2;
+        const size_t remaining = binary ? size - pos : size - pos + 1;
+        if (min_row > 0 && e.count > remaining / min_row)
+            return Status::error(path + ": element '" + e.name + "' claims " + std::to_string(e.count) + " rows; the file is truncated");
         if (e.name == "vertex") out.positions.resize(e.count);
         for (size_t r = 0; r < e.count; ++r) {
             for (int i = 0; i < (int)e.props.size(); ++i) {

@@ -205,6 +205,12 @@ TEST_CASE("PLY reader: binary and ASCII, errors name the file and line") {
     Status s = read_ply_mesh(dir + "/b.ply", m);
     CHECK(!s.ok());
     CHECK(s.message().find("b.ply:2") != std::string::npos);
+    // A hostile count is refused before anything is allocated for it.
+    REQUIRE(write_file_atomic(dir + "/h.ply", std::string("ply\nformat binary_little_endian 1.0\nelement vertex 99999999999\nproperty float x\n"
+                                                           "property float y\nproperty float z\nend_header\n")).ok());
+    s = read_ply_mesh(dir + "/h.ply", m);
+    CHECK(!s.ok());
+    CHECK(s.message().find("truncated") != std::string::npos);
     auto bytes = encode_ply(p, &f);
     bytes.resize(bytes.size() - 5);  // truncated faces
     REQUIRE(write_file_atomic(dir + "/c.ply", bytes).ok());
