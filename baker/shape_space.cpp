@@ -233,13 +233,22 @@ TemplateFrame make_frame(const RiggedBody& b) {
 
 const TemplateFrame& frame_for(const RiggedBody& b) {
     // One cache entry is enough: callers shape many bodies from one template.
+    // Keyed by address and a fingerprint, so another template at the same address is noticed.
+    auto fingerprint = [](const RiggedBody& t) {
+        const auto& P = t.mesh.positions;
+        const size_t n = P.size();
+        std::array<double, 8> f{double(n), double(t.mesh.triangles.size()), 0, 0, 0, 0, 0, 0};
+        if (n > 0) f = {double(n), double(t.mesh.triangles.size()), P[0].x, P[0].y, P[n / 2].x, P[n / 2].z, P[n - 1].y, t.joints[J_L_WRIST].x};
+        return f;
+    };
     thread_local const RiggedBody* cached = nullptr;
-    thread_local size_t cached_n = 0;
+    thread_local std::array<double, 8> cached_key{};
     thread_local TemplateFrame frame;
-    if (cached != &b || cached_n != b.mesh.positions.size()) {
+    const auto key = fingerprint(b);
+    if (cached != &b || cached_key != key) {
         frame = make_frame(b);
         cached = &b;
-        cached_n = b.mesh.positions.size();
+        cached_key = key;
     }
     return frame;
 }

@@ -206,7 +206,7 @@ TEST_CASE("PLY reader: binary and ASCII, errors name the file and line") {
     CHECK(!s.ok());
     CHECK(s.message().find("b.ply:2") != std::string::npos);
     // A hostile count is refused before anything is allocated for it.
-    REQUIRE(write_file_atomic(dir + "/h.ply", std::string("ply\nformat binary_little_endian 1.0\nelement vertex 99999999999\nproperty float x\n"
+    REQUIRE(write_file_atomic(dir + "/h.ply", std::string("ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\n"
                                                            "property float y\nproperty float z\nend_header\n")).ok());
     s = read_ply_mesh(dir + "/h.ply", m);
     CHECK(!s.ok());

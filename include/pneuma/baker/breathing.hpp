@@ -72,7 +72,8 @@ struct BreathScan {
     int iterations = 0;
 };
 
-// One subject's breathing: traits, fields and the template structure it needs.
+// One subject's breathing: traits, fields and the template structure it needs. Keeps a
+// reference to `tmpl`, which must outlive it; breathe() is const and thread-safe.
 class Breather {
 public:
     Breather(const RiggedBody& tmpl, const ShapedBody& body, const BreathingTraits& traits);
