@@ -280,6 +280,22 @@ TEST_CASE("any template: MakeHuman base.obj (body group) is imported, rigged, sh
     const double dc = br.chest_volume_l(scan.positions) - br.chest_volume_l(body.positions);
     CHECK(dv == doctest::Approx(1.0).epsilon(0.01));
     CHECK(dc / dv == doctest::Approx(0.6).epsilon(0.02 / 0.6));
+    // A corpus on this template: its template.ply is the imported mesh, scans in its order.
+    const std::string dir = temp_dir("mh");
+    SynthOptions o;
+    o.subjects = 1;
+    o.scans_per_trial = 1;
+    o.extremes = 1;
+    REQUIRE(write_synthetic_corpus(b, o, dir).ok());
+    TriMesh tm, scan_mesh;
+    REQUIRE(read_ply_mesh(dir + "/template.ply", tm).ok());
+    CHECK(tm.positions.size() == b.mesh.positions.size());
+    const json m = json::parse(slurp(dir + "/manifest.json"));
+    CHECK(m["scans"].size() == 5);
+    CHECK(m["template_name"] == "base.obj");
+    REQUIRE(read_ply_mesh(dir + "/" + m["scans"][0]["file"].get<std::string>(), scan_mesh).ok());
+    CHECK(scan_mesh.positions.size() == b.mesh.positions.size());
+    fs::remove_all(dir);
 }
 
 TEST_CASE("any template: OBJ errors name the file and line") {
