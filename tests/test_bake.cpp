@@ -923,3 +923,40 @@ TEST_CASE("bake: glTF character with a body and a separate shirt primitive on an
     fs::remove(outs.pnb);
     if (!env) fs::remove(in), fs::remove(out);
 }
+
+#include "clip_support.hpp"
+
+TEST_CASE("bake: --clip reads a .pnc with the runtime sampler, rest-relative v, and still reads CSV") {
+    pneuma_test::ClipAsset a;
+    REQUIRE(pneuma_test::procedural_clip(a, PN_BREATH_DEEP, 12.f));
+    const fs::path dir = fs::temp_directory_path() / "pneuma_bake_clip_pnc";
+    fs::create_directories(dir);
+    const std::string pnc = (dir / "deep.pnc").string();
+    REQUIRE(write_file_atomic(pnc, std::span<const uint8_t>(a.file)));
+    std::vector<BreathSample> samples;
+    REQUIRE(load_breath_samples(pnc, 30.f, samples));
+    const float duration = pn_clip_duration(&a.clip);
+    CHECK(samples.size() == (size_t)std::floor(duration * 30.f) + 1);
+    CHECK(samples.front().time_s == 0.f);
+    CHECK(samples.back().time_s <= duration);
+    float vmin = 1e9f, vmax = -1e9f;
+    for (size_t i = 0; i < samples.size(); ++i) {
+        if (i) CHECK(samples[i].time_s > samples[i - 1].time_s);
+        float v = 0.f, s = 0.f;
+        pn_clip_sample(&a.clip, samples[i].time_s, 0, nullptr, &v, &s);  // independent: no cursor
+        CHECK(samples[i].v == doctest::Approx(v - a.clip.info->rest_level_l).epsilon(1e-6));
+        CHECK(samples[i].s == doctest::Approx(s));
+        vmin = std::min(vmin, samples[i].v), vmax = std::max(vmax, samples[i].v);
+    }
+    CHECK(vmax - vmin > 0.5f);  // deep breathing: a real volume swing, not a flat line
+
+    const std::string csv = (dir / "clip.csv").string();
+    {
+        std::ofstream f(csv);
+        f << "time_s,s,v\n0,0.5,0\n1,0.5,1.5\n";
+    }
+    REQUIRE(load_breath_samples(csv, 30.f, samples));
+    CHECK(samples.size() == 2);
+    CHECK_FALSE(load_breath_samples(csv, 0.f, samples));
+    fs::remove_all(dir);
+}

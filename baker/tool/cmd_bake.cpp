@@ -1,4 +1,4 @@
-// pneuma-bake bake --model M --character C --out O.pnb [--gltf O.glb] [--clip breath.csv] ...
+// pneuma-bake bake --model M --character C --out O.pnb [--gltf O.glb] [--clip breath.pnc|breath.csv] ...
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -38,7 +38,7 @@ bool parse_axis(const std::string& s, baker::Axis& a) {
 
 const char* kUsage =
     "usage: pneuma-bake bake --model M.pnml|synthetic --character C.glb|.gltf|.obj --out O.pnb\n"
-    "         [--gltf O.glb|.gltf] [--clip breath.csv] [--report PREFIX] [--joint-map map.json]\n"
+    "         [--gltf O.glb|.gltf] [--clip breath.pnc|breath.csv] [--report PREFIX] [--joint-map map.json]\n"
     "         [--up +y|-y|+x|-x|+z|-z] [--forward AXIS] [--unit-scale F] [--path auto|exact|transfer]\n"
     "         [--no-calibrate] [--table auto|linear|bicubic] [--sparsity-mm F] [--quantization-mm F]\n"
     "         [--morph bases|collapsed] [--s S] [--k K] [--draco] [--no-normals] [--no-pose] [--quiet]";
@@ -102,7 +102,7 @@ int cmd_bake(const Args& args) {
         return fail("bake: " + s.message());
     }
     if (!clip.empty())
-        if (baker::Status s = baker::load_breath_csv(clip, outs.clip); !s) return fail(s.message());
+        if (baker::Status s = baker::load_breath_samples(clip, 30.f, outs.clip); !s) return fail(s.message());
     if (!report.empty()) outs.report_json = report + ".json", outs.report_text = report + ".txt", outs.heatmap_prefix = report;
     int last = -1;
     baker::Progress p;

@@ -169,6 +169,10 @@ Status write_heatmap_png(const std::string& path, const Character& c, const std:
 
 // Reads a breathing clip as CSV lines "time_s,s,v" ('#' comments, optional header line).
 Status load_breath_csv(const std::string& path, std::vector<BreathSample>& out);
+// Reads a breath clip for the glTF animation: a .pnc asset (`pneuma-bake clip` / `breath`), sampled
+// at rate_hz with the runtime sampler (v made rest-relative: stored v - rest_level_l; s from the
+// share curve or the clip's default share), or anything else as load_breath_csv's CSV.
+Status load_breath_samples(const std::string& path, float rate_hz, std::vector<BreathSample>& out);
 
 // Volume (litres) enclosed by a closed triangle mesh, and the cone volume of one region's
 // triangles from `center` (their difference between two meshes is that region's volume change).
