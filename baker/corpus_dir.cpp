@@ -1,5 +1,4 @@
-// ADAPTER (see corpus.hpp): the minimal corpus directory format, to be aligned with the
-// synthetic corpus generator's format (issue 3) on merge. Only this file knows the layout.
+// The corpus directory format (see corpus.hpp and docs/learn.md). Only this file knows the layout.
 #include <filesystem>
 #include <nlohmann/json.hpp>
 

@@ -433,16 +433,9 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
             };
             predict(tr.v_min, x0);
             predict(tr.v_max, x1);
-            double center[3] = {0, 0, 0};
-            size_t nc = 0;
-            for (size_t f = 0; f < F; ++f)
-                if (mesh.region[f] != PN_REGION_NONE)
-                    for (int k = 0; k < 3; ++k, ++nc)
-                        for (int c = 0; c < 3; ++c) center[c] += x0[mesh.triangles[f * 3 + k] * 3 + c];
-            for (double& c : center) c /= (double)nc;
             for (size_t i = 0; i < V * 3; ++i) x0f[i] = (float)x0[i], x1f[i] = (float)x1[i];
-            const double dc = region_volume_l(mesh, x1f.data(), PN_REGION_CHEST, center) - region_volume_l(mesh, x0f.data(), PN_REGION_CHEST, center);
-            const double ds = region_volume_l(mesh, x1f.data(), PN_REGION_STOMACH, center) - region_volume_l(mesh, x0f.data(), PN_REGION_STOMACH, center);
+            const double dc = region_volume_l(mesh, x1f.data(), PN_REGION_CHEST) - region_volume_l(mesh, x0f.data(), PN_REGION_CHEST);
+            const double ds = region_volume_l(mesh, x1f.data(), PN_REGION_STOMACH) - region_volume_l(mesh, x0f.data(), PN_REGION_STOMACH);
             tr.chest_dv_l = (float)dc;
             tr.stomach_dv_l = (float)ds;
             if (!(dc + ds > 1e-3)) {

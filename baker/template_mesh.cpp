@@ -2,6 +2,7 @@
 #include "pneuma/baker/template_mesh.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <unordered_map>
@@ -113,16 +114,69 @@ double mesh_volume_l(const TemplateMesh& m, const float* x) {
     return vol / 6.0 * 1000.0;
 }
 
-double region_volume_l(const TemplateMesh& m, const float* x, uint8_t region, const double o[3]) {
-    double vol = 0;
-    const size_t F = m.triangle_count();
+double region_volume_l(const TemplateMesh& m, const float* x, uint8_t region) {
+    const size_t F = m.triangle_count(), V = m.vertex_count();
+    // Boundary edges: edges of region triangles whose reverse edge lies outside the region.
+    std::unordered_map<uint64_t, uint8_t> inside;  // directed edge -> in region
+    inside.reserve(F * 3);
+    for (size_t t = 0; t < F; ++t)
+        for (int e = 0; e < 3; ++e) {
+            const uint64_t a = m.triangles[t * 3 + e], b = m.triangles[t * 3 + (e + 1) % 3];
+            inside[(a << 32) | b] = m.region[t] == region;
+        }
+    std::vector<std::pair<uint32_t, uint32_t>> boundary;
     for (size_t t = 0; t < F; ++t) {
         if (m.region[t] != region) continue;
-        double p[3][3];
-        for (int k = 0; k < 3; ++k)
-            for (int c = 0; c < 3; ++c) p[k][c] = (double)x[size_t(m.triangles[t * 3 + k]) * 3 + c] - o[c];
-        vol += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) + p[0][1] * (p[1][2] * p[2][0] - p[1][0] * p[2][2]) +
-               p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+        for (int e = 0; e < 3; ++e) {
+            const uint32_t a = m.triangles[t * 3 + e], b = m.triangles[t * 3 + (e + 1) % 3];
+            const auto it = inside.find((uint64_t(b) << 32) | a);
+            if (it == inside.end() || !it->second) boundary.emplace_back(a, b);
+        }
+    }
+    // Loops: connected components of the boundary edges (union-find over their vertices).
+    std::vector<uint32_t> parent(V);
+    for (size_t i = 0; i < V; ++i) parent[i] = (uint32_t)i;
+    auto find = [&](uint32_t i) {
+        while (parent[i] != i) i = parent[i] = parent[parent[i]];
+        return i;
+    };
+    for (auto [a, b] : boundary) parent[find(a)] = find(b);
+    std::unordered_map<uint32_t, std::array<double, 4>> apex;  // loop root -> sum x, y, z, count
+    for (auto [a, b] : boundary) {
+        std::array<double, 4>& c = apex[find(a)];
+        for (int k = 0; k < 3; ++k) c[k] += x[size_t(a) * 3 + k];
+        c[3] += 1;
+    }
+    // Closed surface: the region's triangles plus, per boundary edge (a, b), the cap triangle
+    // (b, a, apex of its loop). Signed tetrahedra from a reference point near the region.
+    double o[3] = {0, 0, 0};
+    if (!boundary.empty()) {
+        for (auto [a, b] : boundary)
+            for (int k = 0; k < 3; ++k) o[k] += x[size_t(a) * 3 + k];
+        for (double& c : o) c /= double(boundary.size());
+    }
+    auto cone = [&](const double* p0, const double* p1, const double* p2) {
+        const double a[3] = {p0[0] - o[0], p0[1] - o[1], p0[2] - o[2]}, b[3] = {p1[0] - o[0], p1[1] - o[1], p1[2] - o[2]},
+                     c[3] = {p2[0] - o[0], p2[1] - o[1], p2[2] - o[2]};
+        return a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+    };
+    auto pos = [&](uint32_t i, double* p) {
+        for (int k = 0; k < 3; ++k) p[k] = x[size_t(i) * 3 + k];
+    };
+    double vol = 0, p0[3], p1[3], p2[3];
+    for (size_t t = 0; t < F; ++t) {
+        if (m.region[t] != region) continue;
+        pos(m.triangles[t * 3], p0);
+        pos(m.triangles[t * 3 + 1], p1);
+        pos(m.triangles[t * 3 + 2], p2);
+        vol += cone(p0, p1, p2);
+    }
+    for (auto [a, b] : boundary) {
+        const std::array<double, 4>& c = apex[find(a)];
+        const double ap[3] = {c[0] / c[3], c[1] / c[3], c[2] / c[3]};
+        pos(b, p0);
+        pos(a, p1);
+        vol += cone(p0, p1, ap);
     }
     return vol / 6.0 * 1000.0;
 }

@@ -1,7 +1,6 @@
-// Reading a corpus directory as a ScanSource for the learner.
-//
-// ADAPTER, to be aligned with the synthetic corpus generator's on-disk format (issue 3) when
-// the branches merge: this reads a minimal manifest and is the only code that knows the
+// Reading a corpus directory as a ScanSource for the learner (docs/learn.md, "The corpus
+// directory"). This is the corpus format contract shared with the synthetic corpus generator
+// (issue 3) and any lab with real registered scans; this file is the only code that knows the
 // directory layout. The learner itself sees only ScanSource (learn.hpp).
 //
 // manifest.json (in the corpus directory):
@@ -11,8 +10,9 @@
 //    "regions": [0, 1, 2, ...],                      // per triangle: 0 none, 1 chest, 2 stomach
 //    "anchor": [12, 13, ...],                        // optional: vertices held by the Poisson solve
 //    "scans": [{"file": "scans/s01_000.ply", "subject": "s01", "sex": "male", "trial": "normal"}, ...]}
-// Scan files are PLY meshes in the template's vertex order (faces optional, ignored).
-// Ground truth, if a generator writes any, is never read.
+// Scan files are PLY meshes (binary little-endian or ASCII) in the template's vertex order
+// (faces optional, ignored). Paths are relative to the manifest's directory. A generator's
+// ground truth (ground_truth.json beside the manifest) is never read.
 #pragma once
 
 #include <memory>

@@ -40,9 +40,11 @@ void resolve_anchor(TemplateMesh& mesh);
 // [Santa and Kato 2013]), in litres. `positions`: vertex_count x 3 floats.
 double mesh_volume_l(const TemplateMesh& mesh, const float* positions);
 
-// Volume of the cones from `center` over the triangles of one torso region (litres). For two
-// meshes whose differences lie inside the region, the difference of these equals the change of
-// enclosed volume that region causes, whatever the centre.
-double region_volume_l(const TemplateMesh& mesh, const float* positions, uint8_t region, const double center[3]);
+// Volume of one torso region, closed: the region's triangles plus, for every boundary loop
+// (neck, arm and leg openings, the chest/stomach split), a fan from the loop's centroid, in
+// litres. Each cap moves with its loop, so a rigid motion of the region (a breathing pose, a
+// posture change) leaves the volume unchanged, and the chest and stomach share the same cap
+// over their common boundary: their volumes add up to the closed torso's.
+double region_volume_l(const TemplateMesh& mesh, const float* positions, uint8_t region);
 
 }  // namespace pneuma::baker
