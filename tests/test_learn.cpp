@@ -400,3 +400,26 @@ TEST_CASE("a shape matrix above the memory budget goes to a mapped temporary fil
     CHECK(!bad.ok());
     CHECK(bad.message().find("/nonexistent/dir") != std::string::npos);
 }
+
+TEST_CASE("region volumes are closed per boundary loop: rigid-motion invariant, additive, and see their own change") {
+    FixtureCorpus& c = fixture();
+    const TemplateMesh& m = c.mesh();
+    const size_t V = m.vertex_count();
+    const double chest = region_volume_l(m, m.vertices.data(), PN_REGION_CHEST);
+    const double stomach = region_volume_l(m, m.vertices.data(), PN_REGION_STOMACH);
+    CHECK(chest > 0);
+    CHECK(stomach > 0);
+    // A rigid motion of everything changes nothing.
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    std::vector<float> x(V * 3);
+    for (size_t i = 0; i < V; ++i) {
+        const Eigen::Vector3d p = R * Eigen::Vector3d(m.vertices[i * 3], m.vertices[i * 3 + 1], m.vertices[i * 3 + 2]) + Eigen::Vector3d(0.5, -1, 2);
+        for (int k = 0; k < 3; ++k) x[i * 3 + k] = (float)p[k];
+    }
+    CHECK(region_volume_l(m, x.data(), PN_REGION_CHEST) == doctest::Approx(chest).epsilon(1e-5));
+    CHECK(region_volume_l(m, x.data(), PN_REGION_STOMACH) == doctest::Approx(stomach).epsilon(1e-5));
+    // One litre of the chest field: the chest gains about a litre, the stomach nothing.
+    for (size_t i = 0; i < V * 3; ++i) x[i] = m.vertices[i] + c.truth().chest_field[i];
+    CHECK(region_volume_l(m, x.data(), PN_REGION_CHEST) - chest == doctest::Approx(1.0).epsilon(0.05));
+    CHECK(std::fabs(region_volume_l(m, x.data(), PN_REGION_STOMACH) - stomach) < 0.02);
+}
