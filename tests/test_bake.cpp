@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "pneuma/baker/bake.hpp"
+#include "tool_support.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/preview.hpp"
 #include "pneuma/pneuma.h"
@@ -782,22 +783,8 @@ TEST_CASE("bake: unnamed joints with a user joint mapping file") {
 }
 
 namespace {
-struct CliRun {
-    int code;
-    std::string out;
-};
-CliRun cli(const std::string& args) {
-    const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " " + args + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    REQUIRE(p);
-    CliRun r{0, {}};
-    char buf[4096];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+using CliRun = pneuma_test::ToolRun;
+CliRun cli(const std::string& args) { return pneuma_test::run_tool(args); }
 }  // namespace
 
 TEST_CASE("pneuma-bake bake and preview on the command line") {

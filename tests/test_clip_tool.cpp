@@ -9,24 +9,11 @@
 #include <string>
 
 #include "clip_support.hpp"
+#include "tool_support.hpp"
 
 namespace {
-struct Run {
-    int code;
-    std::string out;
-};
-Run run(const std::string& args, bool merge_stderr = true) {
-    const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
-    FILE* p = popen(cmd.c_str(), "r");
-    REQUIRE(p);
-    Run r{0, {}};
-    std::array<char, 4096> buf;
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+using Run = pneuma_test::ToolRun;
+Run run(const std::string& args, bool merge_stderr = true) { return pneuma_test::run_tool(args, merge_stderr); }
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
 }  // namespace
 

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "corpus_fixture.hpp"
+#include "tool_support.hpp"
 #include "pneuma/baker/corpus.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/model_file.hpp"
@@ -15,22 +16,8 @@
 namespace fs = std::filesystem;
 
 namespace {
-struct Run {
-    int code;
-    std::string out;
-};
-Run run(const std::string& args) {
-    const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " " + args + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    REQUIRE(p);
-    Run r{0, {}};
-    std::array<char, 4096> buf;
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+using Run = pneuma_test::ToolRun;
+Run run(const std::string& args) { return pneuma_test::run_tool(args); }
 bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
 
 // A small corpus directory, written once per process and removed at exit.

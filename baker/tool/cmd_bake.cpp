@@ -4,6 +4,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "progress_bar.hpp"
 #include "pneuma/baker/bake.hpp"
 #include "pneuma/baker/learned_view.hpp"
 
@@ -15,17 +16,6 @@ bool num(const std::string& s, float& out) {
     char* end = nullptr;
     out = std::strtof(s.c_str(), &end);
     return !s.empty() && end && *end == 0;
-}
-
-bool bar(void* user, float f, const char* stage) {
-    int* last = (int*)user;
-    const int pct = (int)(f * 100.f + 0.5f);
-    if (pct == *last) return true;
-    *last = pct;
-    const int n = pct * 30 / 100;
-    std::fprintf(stderr, "\r[%.*s%*s] %3d%% %-10s", n, "##############################", 30 - n, "", pct, stage);
-    if (pct >= 100) std::fprintf(stderr, "\n");
-    return true;
 }
 
 bool parse_axis(const std::string& s, baker::Axis& a) {
@@ -104,9 +94,9 @@ int cmd_bake(const Args& args) {
     if (!clip.empty())
         if (baker::Status s = baker::load_breath_samples(clip, 30.f, outs.clip); !s) return fail(s.message());
     if (!report.empty()) outs.report_json = report + ".json", outs.report_text = report + ".txt", outs.heatmap_prefix = report;
-    int last = -1;
+    ProgressBar bar;
     baker::Progress p;
-    if (!quiet) p.fn = &bar, p.user = &last;
+    if (!quiet) p.fn = &ProgressBar::draw, p.user = &bar;
     baker::BakeResult r;
     if (baker::Status s = baker::bake_to_files(model, character, io, o, outs, p, r); !s) return fail(s.message());
     if (!quiet) std::fprintf(stderr, "%s", r.report.text().c_str());

@@ -5,41 +5,13 @@
 #include <cstring>
 
 #include "commands.hpp"
+#include "progress_bar.hpp"
 #include "pneuma/baker/corpus.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/learn.hpp"
 #include "pneuma/baker/training_report.hpp"
 
 namespace pneuma::tool {
-namespace {
-
-struct Bar {
-    int last = -1;
-    std::string stage;
-    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-};
-
-bool draw(void* user, float f, const char* stage) {
-    Bar& b = *(Bar*)user;
-    const int pct = (int)(f * 100.f + 0.5f);
-    if (pct == b.last && b.stage == stage) return true;
-    b.last = pct;
-    b.stage = stage;
-    const int width = 30, fill = pct * width / 100;
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - b.t0).count();
-    std::fprintf(stderr, "\r[%.*s%*s] %3d%%  %6.1f s  %-32s", fill, "##############################", width - fill, "", pct, s, stage);
-    if (pct >= 100) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-    return true;
-}
-
-bool parse_number(const std::string& s, double& out) {
-    char* end = nullptr;
-    out = std::strtod(s.c_str(), &end);
-    return end && *end == 0 && !s.empty();
-}
-
-}  // namespace
 
 int cmd_learn(const Args& args) {
     const char* usage =
@@ -76,9 +48,9 @@ int cmd_learn(const Args& args) {
     if (report_dir.empty()) report_dir = out + ".report";
     std::unique_ptr<baker::ScanSource> source;
     if (baker::Status s = baker::open_corpus(corpus, source); !s) return fail(s.message());
-    Bar bar;
+    ProgressBar bar;
     baker::Progress progress;
-    if (!quiet) progress = {&draw, &bar};
+    if (!quiet) progress = {&ProgressBar::draw, &bar};
     baker::LearnedModel model;
     baker::LearnReport report;
     if (baker::Status s = baker::learn_model(*source, opt, progress, model, &report); !s) return fail(s.message());
