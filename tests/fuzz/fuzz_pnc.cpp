@@ -7,6 +7,8 @@
 
 #include "pneuma/clip.h"
 
+#include "container_input.hpp"
+
 namespace {
 
 void exercise(void* bytes, size_t size) {
@@ -44,21 +46,5 @@ void exercise(void* bytes, size_t size) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    // The loader requires 16-byte alignment; the fuzzer's buffer has none.
-    void* bytes = std::aligned_alloc(16, (size + 16) & ~size_t(15));
-    if (!bytes) return 0;
-    if (size) std::memcpy(bytes, data, size);
-    exercise(bytes, size);
-    // Again with the checksum made right, so mutations reach the structural validation too.
-    if (size >= PN_HEADER_SIZE) {
-        pn_file_header h;
-        std::memcpy(&h, bytes, sizeof(h));
-        if (h.total_size >= PN_HEADER_SIZE && h.total_size <= size) {
-            h.checksum = pn_crc32(0, (const uint8_t*)bytes + PN_HEADER_SIZE, (size_t)(h.total_size - PN_HEADER_SIZE));
-            std::memcpy(bytes, &h, sizeof(h));
-            exercise(bytes, size);
-        }
-    }
-    std::free(bytes);
-    return 0;
+    return fuzz_container_input(data, size, [](void* bytes, size_t n) { exercise(bytes, n); });
 }

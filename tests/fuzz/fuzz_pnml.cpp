@@ -6,6 +6,8 @@
 #include "pneuma/baker/model_file.hpp"
 #include "pneuma/pneuma.h"
 
+#include "container_input.hpp"
+
 namespace {
 
 void exercise(const uint8_t* bytes, size_t size) {
@@ -21,20 +23,5 @@ void exercise(const uint8_t* bytes, size_t size) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    // The container reader requires 16-byte alignment; the fuzzer's buffer has none.
-    std::vector<uint64_t> storage((size + 15) / 8 + 2);
-    uint8_t* bytes = (uint8_t*)(((uintptr_t)storage.data() + 15) & ~uintptr_t(15));
-    if (size) std::memcpy(bytes, data, size);
-    exercise(bytes, size);
-    // Again with the checksum made right, so mutations reach the structural validation too.
-    if (size >= PN_HEADER_SIZE) {
-        pn_file_header h;
-        std::memcpy(&h, bytes, sizeof(h));
-        if (h.total_size >= PN_HEADER_SIZE && h.total_size <= size) {
-            h.checksum = pn_crc32(0, bytes + PN_HEADER_SIZE, (size_t)(h.total_size - PN_HEADER_SIZE));
-            std::memcpy(bytes, &h, sizeof(h));
-            exercise(bytes, size);
-        }
-    }
-    return 0;
+    return fuzz_container_input(data, size, [](void* bytes, size_t n) { exercise((const uint8_t*)bytes, n); });
 }
