@@ -387,6 +387,7 @@ std::string BakeReport::json() const {
                      {"max_roughness_mm", max_roughness_mm},
                      {"max_displacement_mm", max_displacement_mm},
                      {"fit_rms_mm", fit_rms_mm}};
+    j["calibration"] = {{"scale_min", calibration_scale_min}, {"scale_max", calibration_scale_max}, {"correction", calibration_correction}};
     j["notes"] = notes;
     return j.dump(2) + "\n";
 }
@@ -402,11 +403,13 @@ std::string BakeReport::text() const {
                   "  chest share:   max error %.4f (|v| >= 0.5 L)\n"
                   "  hands, feet, head: max motion %.4f mm\n"
                   "  smoothness: max |delta - mean of neighbours| %.4f mm at v_max (max displacement %.2f mm)\n"
-                  "  fit of the template torso: rms %.2f mm\n",
+                  "  fit of the template torso: rms %.2f mm\n"
+                  "  calibration: model weights scaled by %.3g..%.3g, chest correction up to %.0f%% of the weights\n",
                   model.c_str(), character.c_str(), path.c_str(), alignment.c_str(), joint_convention.c_str(), measurement.c_str(),
                   table.c_str(), vertex_count, affected_count, basis_count, pose_joints, storage == PN_STORAGE_INT16 ? "int16" : "float32",
                   max_quantization_error_m * 1e3, rest_volume_l, max_volume_error * 100, max_chest_share_error, max_extremity_motion_mm,
-                  max_roughness_mm, max_displacement_mm, fit_rms_mm);
+                  max_roughness_mm, max_displacement_mm, fit_rms_mm, calibration_scale_min, calibration_scale_max,
+                  calibration_correction * 100);
     std::string s = b;
     s += "  level of detail (error in mm when only the first k bases are used):";
     for (size_t k = 0; k < lod_error_mm.size(); ++k) {
@@ -478,10 +481,16 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
     std::vector<uint8_t> tpl_vclass(TV, (uint8_t)BodyClass::Torso);
     std::vector<uint8_t> tpl_tclass(TT);
     for (size_t t = 0; t < TT; ++t) tpl_tclass[t] = (uint8_t)body_class_of_part(model.part_names[model.part[t]]);
+    // A vertex on the border of two classes takes the more distal one: hands, feet and head
+    // (held still, and measured as extremities) before arms and legs, before the torso.
+    auto rank = [](uint8_t c) {
+        const BodyClass b = (BodyClass)c;
+        return b == BodyClass::Head || b == BodyClass::Hand || b == BodyClass::Foot ? 2 : b == BodyClass::Torso ? 0 : 1;
+    };
     for (size_t t = 0; t < TT; ++t)
         for (int k = 0; k < 3; ++k) {
             uint8_t& vc = tpl_vclass[model.triangles[t * 3 + k]];
-            if (tpl_tclass[t] != (uint8_t)BodyClass::Torso) vc = tpl_tclass[t];
+            if (rank(tpl_tclass[t]) > rank(vc)) vc = tpl_tclass[t];
         }
 
     if (exact) {
@@ -493,7 +502,13 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
         cls = tpl_vclass;
         if (!model.gradients.empty()) {
             DisplacementPoisson P;
-            if (Status s = P.init(ch.positions, ch.indices, model.anchor); !s) return Status::error(at + s.message());
+            std::vector<uint32_t> fixed;
+            if (o.hold_extremities)
+                for (uint32_t v = 0; v < N; ++v) {
+                    const BodyClass c = (BodyClass)tpl_vclass[v];
+                    if (c == BodyClass::Head || c == BodyClass::Hand || c == BodyClass::Foot) fixed.push_back(v);
+                }
+            if (Status s = P.init(ch.positions, ch.indices, model.anchor, fixed); !s) return Status::error(at + s.message());
             std::vector<double> g(TT * 9), u;
             for (uint32_t m = 0; m < M; ++m) {
                 if (cancelled(0.1f + 0.4f * m / M, "poisson")) return Status::error(at + "cancelled");
@@ -501,7 +516,8 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                 P.solve(g.data(), u);
                 for (size_t i = 0; i < u.size(); ++i) deltas[m][i] = (float)u[i];
             }
-            rep.notes.push_back("bases from Poisson solves of G_m on the character's own triangles");
+            rep.notes.push_back(o.hold_extremities ? "bases from Poisson solves of G_m on the character's own triangles, hands, feet and head held still"
+                                                   : "bases from Poisson solves of G_m on the character's own triangles");
         } else {
             for (uint32_t m = 0; m < M; ++m) deltas[m] = model.displacement[m];
             rep.notes.push_back("the model gives no G_m: its template fields U_m are used as they are");
@@ -808,7 +824,28 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
     raw.vertex_count = N;
     raw.s_min = model.s_min, raw.s_max = model.s_max, raw.v_min = model.v_min, raw.v_max = model.v_max;
     raw.s_knots = model.s_knots;
-    const uint32_t K = model.s_knots;
+    if (o.calibrate) {
+        // The asset covers the control range as well as the model's own table range (a learned
+        // table spans only the types and volumes of its training trials, for example s in
+        // [0.05, 0.95] and v in [-0.5, 0.6] L; the runtime clamps s and v to the asset's
+        // range, so a narrower table would cap the volume change and the chest share).
+        // Beyond the model's range the model's weights are continued (clamped in s, linear in
+        // v) and the calibration sets volume and chest share there like everywhere else.
+        raw.s_min = std::min(model.s_min, o.control_s_min), raw.s_max = std::max(model.s_max, o.control_s_max);
+        raw.v_min = std::min(model.v_min, o.control_v_min), raw.v_max = std::max(model.v_max, o.control_v_max);
+        if (raw.s_min < model.s_min || raw.s_max > model.s_max || raw.v_min < model.v_min || raw.v_max > model.v_max) {
+            char b[300];
+            std::snprintf(b, sizeof b,
+                          "the model's table covers s in [%.2f, %.2f], v in [%.2f, %.2f] L; the asset is calibrated over s in [%.2f, %.2f], "
+                          "v in [%.2f, %.2f] L (outside the model's range its weights are continued: s clamped, linear in v)",
+                          model.s_min, model.s_max, model.v_min, model.v_max, raw.s_min, raw.s_max, raw.v_min, raw.v_max);
+            rep.notes.push_back(b);
+        }
+        // Knots at least as dense as the model's, over the (possibly wider) s range.
+        const double step = (model.s_max - model.s_min) / std::max(1u, model.s_knots - 1);
+        raw.s_knots = std::max<uint32_t>(model.s_knots, std::min<uint32_t>(64, 1 + (uint32_t)std::ceil((raw.s_max - raw.s_min) / step - 1e-6)));
+    }
+    const uint32_t K = raw.s_knots;
     if (!o.calibrate) {
         raw.table_kind = PN_TABLE_CUBIC_S_LINEAR_V;
         raw.table = model.table;
@@ -817,21 +854,67 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
     } else {
         const uint32_t J = std::max(2u, o.calibration_v_knots);
         std::vector<double> vj(J);
-        for (uint32_t j = 0; j < J; ++j) vj[j] = model.v_min + (model.v_max - model.v_min) * j / (J - 1);
+        for (uint32_t j = 0; j < J; ++j) vj[j] = raw.v_min + (raw.v_max - raw.v_min) * j / (J - 1);
         std::vector<std::vector<double>> cal(size_t(K) * J);  // [k][j] -> weights
         double worst_newton = 0;
+        // How far the model's own weights are from the calibrated ones (weak-model report):
+        // the volume scale lambda the model's direction needs, and the share of the chest
+        // correction in the calibrated weights.
+        double lambda_lo = INFINITY, lambda_hi = 0, worst_correction = 0;
+        std::vector<double> wa(M), wb(M);
         for (uint32_t k = 0; k < K; ++k) {
-            const double s = model.s_min + (model.s_max - model.s_min) * k / (K - 1);
+            const double s = raw.s_min + (raw.s_max - raw.s_min) * k / (K - 1);
+            // The direction of the model's weights in v at this type, w(s, v) - w(s, 0) = v dw/dv:
+            // the character is the rest shape (v = 0), so the deltas vanish there. The model's
+            // intercept w(s, 0) (the mean shape of the trials of type s relative to their
+            // subjects' means) is left out: a calibration scaling the full w(s, v) would have a
+            // pole where the intercept's volume cancels v dw/dv, with weights of hundreds and
+            // metre-sized deltas that cancel only on the measurement surface.
+            model_view_weights(model, s, model.v_min, wa.data());
+            model_view_weights(model, s, model.v_max, wb.data());
+            std::vector<double> slope(M);
+            for (uint32_t m = 0; m < M; ++m) slope[m] = (wb[m] - wa[m]) / (model.v_max - model.v_min);
             for (uint32_t j = 0; j < J; ++j) {
                 std::vector<double> w0(M);
-                for (uint32_t m = 0; m < M; ++m) w0[m] = model.table[(size_t(k) * M + m) * 2] + vj[j] * model.table[(size_t(k) * M + m) * 2 + 1];
+                for (uint32_t m = 0; m < M; ++m) w0[m] = vj[j] * slope[m];
                 double e = 0;
                 cal[size_t(k) * J + j] = calibrate_point(S, w0, dirV, dirD, s, vj[j], centre, v0, c0, chest_control, tmp, &e);
                 worst_newton = std::max(worst_newton, e);
+                if (std::fabs(vj[j]) >= 0.5) {
+                    double gv0 = 0, n0 = 0, nc = 0, lam = 0;
+                    for (uint32_t m = 0; m < M; ++m) gv0 += gV[m] * w0[m];
+                    lam = std::fabs(gv0) > 1e-12 ? vj[j] / gv0 : INFINITY;
+                    lambda_lo = std::min(lambda_lo, lam), lambda_hi = std::max(lambda_hi, lam);
+                    const std::vector<double>& wc = cal[size_t(k) * J + j];
+                    for (uint32_t m = 0; m < M; ++m) {
+                        const double base = std::isfinite(lam) ? lam * w0[m] : 0.0;
+                        n0 += base * base, nc += (wc[m] - base) * (wc[m] - base);
+                    }
+                    worst_correction = std::max(worst_correction, std::sqrt(nc / std::max(n0 + nc, 1e-300)));
+                }
             }
             if (cancelled(0.7f + 0.15f * (k + 1) / K, "calibrate")) return Status::error(at + "cancelled");
         }
         if (worst_newton > 1e-3) rep.notes.push_back("calibration did not converge everywhere (residual " + std::to_string(worst_newton) + " L)");
+        rep.calibration_scale_min = std::isfinite(lambda_lo) ? lambda_lo : 0;
+        rep.calibration_scale_max = std::isfinite(lambda_hi) ? lambda_hi : 0;
+        rep.calibration_correction = worst_correction;
+        if (!(lambda_lo > 0.5 && lambda_hi < 2.0)) {
+            char b[300];
+            std::snprintf(b, sizeof b,
+                          "WEAK MODEL: on this character the model's weights give between %.3g and %.3g times the asked volume change "
+                          "(calibration scales them by %.3g..%.3g); check the model's training report",
+                          lambda_hi > 0 ? 1 / lambda_hi : 0.0, lambda_lo > 0 ? 1 / lambda_lo : 0.0, lambda_lo, lambda_hi);
+            rep.notes.push_back(b);
+        }
+        if (worst_correction > 0.5) {
+            char b[300];
+            std::snprintf(b, sizeof b,
+                          "WEAK MODEL: up to %.0f%% of the calibrated weights are the chest-share correction rather than the model's own "
+                          "breathing type (its types are poorly separated; more subjects or trials help)",
+                          worst_correction * 100);
+            rep.notes.push_back(b);
+        }
         // Linear-in-v fit per s knot (least squares over the v grid), then its volume error.
         std::vector<float> lin(size_t(K) * M * 2);
         double mv = 0;
@@ -840,7 +923,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
         for (double v : vj) sxx += (v - mv) * (v - mv);
         double lin_err = 0;
         for (uint32_t k = 0; k < K; ++k) {
-            const double s = model.s_min + (model.s_max - model.s_min) * k / (K - 1);
+            const double s = raw.s_min + (raw.s_max - raw.s_min) * k / (K - 1);
             for (uint32_t m = 0; m < M; ++m) {
                 double mw = 0, sxy = 0;
                 for (uint32_t j = 0; j < J; ++j) mw += cal[size_t(k) * J + j][m] / J;
@@ -988,7 +1071,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
     const std::vector<std::vector<uint32_t>> cnb = welded_neighbours(ch.positions, ch.indices, cweld);
     for (float s : ss)
         for (float v : vs) {
-            if (v < model.v_min || v > model.v_max) continue;
+            if (v < raw.v_min || v > raw.v_max) continue;
             pn_weights(&b, s, v, w.data(), M + 1);
             pn_eval_job job{};
             job.baked = &b, job.weights = w.data(), job.k = M, job.out = pos.data(), job.out_stride = 12, job.out_count = N;
@@ -1013,7 +1096,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                 const double d = std::sqrt((double)pos[i * 3] * pos[i * 3] + (double)pos[i * 3 + 1] * pos[i * 3 + 1] + (double)pos[i * 3 + 2] * pos[i * 3 + 2]);
                 if (c == BodyClass::Hand || c == BodyClass::Foot || c == BodyClass::Head)
                     rep.max_extremity_motion_mm = std::max(rep.max_extremity_motion_mm, d * 1e3);
-                if (v == model.v_max || v == 3.f) {
+                if (v == raw.v_max || v == 3.f) {
                     rep.max_displacement_mm = std::max(rep.max_displacement_mm, d * 1e3);
                     if (cweld[i] != i || cnb[i].empty()) continue;
                     double mean[3] = {0, 0, 0};

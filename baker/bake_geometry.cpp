@@ -49,7 +49,8 @@ struct DisplacementPoisson::Impl {
 DisplacementPoisson::DisplacementPoisson() = default;
 DisplacementPoisson::~DisplacementPoisson() { delete impl_; }
 
-Status DisplacementPoisson::init(const std::vector<float>& x, const std::vector<uint32_t>& tri, const std::vector<uint32_t>& anchor) {
+Status DisplacementPoisson::init(const std::vector<float>& x, const std::vector<uint32_t>& tri, const std::vector<uint32_t>& anchor,
+                                 const std::vector<uint32_t>& fixed) {
     delete impl_;
     impl_ = new Impl;
     Impl& m = *impl_;
@@ -76,12 +77,20 @@ Status DisplacementPoisson::init(const std::vector<float>& x, const std::vector<
         if (root_comp[r] < 0) root_comp[r] = nc++;
         m.comp[v] = root_comp[r];
     }
+    // Fixed vertices: Dirichlet u = 0; their components need no pin and no anchor shift.
+    std::vector<bool> is_fixed(m.V, false), comp_fixed(nc, false);
+    for (uint32_t f : fixed)
+        if (f < m.V) is_fixed[f] = true, comp_fixed[m.comp[f]] = true;
     m.hold.assign(nc, {});
     for (uint32_t a : anchor)
         if (a < m.V) m.hold[m.comp[a]].push_back(a);
     std::vector<std::vector<uint32_t>> members(nc);
     for (size_t v = 0; v < m.V; ++v) members[m.comp[v]].push_back((uint32_t)v);
     for (int c = 0; c < nc; ++c) {
+        if (comp_fixed[c]) {
+            m.hold[c].clear();
+            continue;
+        }
         if (!m.hold[c].empty()) continue;
         std::vector<uint32_t> vs = members[c];
         std::sort(vs.begin(), vs.end(), [&](uint32_t a, uint32_t b) { return x[a * 3 + 1] < x[b * 3 + 1] || (x[a * 3 + 1] == x[b * 3 + 1] && a < b); });
@@ -92,8 +101,11 @@ Status DisplacementPoisson::init(const std::vector<float>& x, const std::vector<
     m.free_index.assign(m.V, 0);
     int nfree = 0;
     std::vector<bool> pinned_comp(nc, false);
+    for (int c = 0; c < nc; ++c) pinned_comp[c] = comp_fixed[c];
     for (size_t v = 0; v < m.V; ++v) {
-        if (!pinned_comp[m.comp[v]]) {
+        if (is_fixed[v]) {
+            m.free_index[v] = -1;
+        } else if (!pinned_comp[m.comp[v]]) {
             pinned_comp[m.comp[v]] = true;
             m.free_index[v] = -1;
         } else {
@@ -144,6 +156,7 @@ void DisplacementPoisson::solve(const double* G, std::vector<double>& out) const
     // Hold each component's anchor centroid still.
     std::vector<std::array<double, 3>> shift(m.hold.size(), {0, 0, 0});
     for (size_t c = 0; c < m.hold.size(); ++c) {
+        if (m.hold[c].empty()) continue;  // a component with fixed vertices
         for (uint32_t a : m.hold[c])
             for (int d = 0; d < 3; ++d) shift[c][d] += out[a * 3 + d];
         for (int d = 0; d < 3; ++d) shift[c][d] /= (double)m.hold[c].size();

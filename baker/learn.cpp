@@ -304,6 +304,21 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
         if (M == 0) return Status::error("learn: the scans show no breathing variation (every subject's scans are identical)");
         if (M < opt.components)
             rep.warnings.push_back("only " + std::to_string(M) + " breathing components have non-zero variance (asked for " + std::to_string(opt.components) + ")");
+        {
+            // Noise floor: the median of the non-zero eigenvalues (B has rank N - J at most:
+            // each subject's residuals sum to zero). Scan noise spreads evenly over directions.
+            std::vector<double> ev;
+            for (Eigen::Index i = 0; i < (Eigen::Index)N; ++i)
+                if (es.eigenvalues()[i] > 1e-9 * std::max(lmax, 1e-300)) ev.push_back(es.eigenvalues()[i]);
+            std::sort(ev.begin(), ev.end());
+            const double floor = ev.empty() ? 0 : ev[ev.size() / 2];
+            for (uint32_t m = 0; m < M; ++m)
+                if (es.eigenvalues()[(Eigen::Index)(N - 1 - m)] > 3 * floor) rep.signal_components++;
+            if (rep.signal_components < M)
+                rep.warnings.push_back("only " + std::to_string(rep.signal_components) + " of " + std::to_string(M) +
+                                       " breathing components rise above the scan-noise floor (3x the median eigenvalue); the others "
+                                       "mostly hold noise, and their weights rest on noise");
+        }
         std::vector<double> lambda(M);
         Eigen::MatrixXd U((Eigen::Index)N, (Eigen::Index)M);
         for (uint32_t m = 0; m < M; ++m) {
@@ -348,6 +363,7 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
 
         // ---- Per trial: eq. 7, and the breathing type (section 6.2) ----
         std::vector<std::vector<uint32_t>> trial_scans(T);
+        std::vector<double> trial_svv(T, 0.0);  // sum of (v - mean v)^2 per trial: its eq. 7 slope's precision
         for (size_t i = 0; i < N; ++i) trial_scans[trial_of[i]].push_back((uint32_t)i);
         rep.trials.resize(T);
         std::vector<double> grad(F * 9), x0(V * 3), x1(V * 3);
@@ -361,6 +377,11 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
             tr.scans = (uint32_t)trial_scans[t].size();
             std::vector<double> tv;
             for (uint32_t i : trial_scans[t]) tv.push_back(v[i]);
+            {
+                double mv = 0;
+                for (double x : tv) mv += x / tv.size();
+                for (double x : tv) trial_svv[t] += (x - mv) * (x - mv);
+            }
             tr.v_min = (float)*std::min_element(tv.begin(), tv.end());
             tr.v_max = (float)*std::max_element(tv.begin(), tv.end());
             tr.w.assign(2 * M, 0.f);
@@ -465,18 +486,27 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
             b.s_lo = float(k) / nb;
             b.s_hi = float(k + 1) / nb;
         }
-        std::vector<double> s_sum(nb, 0.0);
-        for (const TrialReport& tr : rep.trials) {
+        // A bin's aggregate model: its trials' eq. 7 lines averaged with weights proportional to
+        // each trial's volume spread sum (v - mean v)^2, the precision of its fitted slope (a
+        // trial spanning 0.1 L has a slope 30 times noisier than one spanning 0.5 L; unweighted,
+        // such trials fill the table with noise-sized slopes of the noise components, and the
+        // baked deltas get rough). This is the pooled least-squares slope of the bin's scans
+        // with one intercept per trial.
+        std::vector<double> s_sum(nb, 0.0), w_sum(nb, 0.0);
+        for (size_t t = 0; t < T; ++t) {
+            const TrialReport& tr = rep.trials[t];
             if (!tr.used) continue;
             rep.bins[tr.bin].trial_count++;
             s_sum[tr.bin] += tr.type;
-            for (uint32_t q = 0; q < 2 * M; ++q) binW[tr.bin][q] += tr.w[q];
+            const double wt = std::max(trial_svv[t], 1e-12);
+            w_sum[tr.bin] += wt;
+            for (uint32_t q = 0; q < 2 * M; ++q) binW[tr.bin][q] += wt * tr.w[q];
         }
         int first = -1, last = -1;
         for (uint32_t k = 0; k < nb; ++k) {
             pn_model_type_bin& b = rep.bins[k];
             if (b.trial_count) {
-                for (double& x : binW[k]) x /= b.trial_count;
+                for (double& x : binW[k]) x /= w_sum[k];
                 b.s_mean = float(s_sum[k] / b.trial_count);
                 b.state = b.trial_count < opt.min_trials_per_bin ? PN_BIN_SPARSE : PN_BIN_DATA;
                 if (first < 0) first = (int)k;
@@ -506,6 +536,19 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
             }
         }
         model.bins = rep.bins;
+        {
+            // Too weak to trust: say so plainly (the bake reports the consequence on a character).
+            uint32_t data_bins = 0;
+            for (const pn_model_type_bin& b : rep.bins) data_bins += b.state == PN_BIN_DATA;
+            auto weak = [&](const std::string& w) {
+                rep.weaknesses.push_back(w);
+                rep.warnings.push_back("WEAK MODEL: " + w);
+            };
+            if (J < 10) weak(std::to_string(J) + " subjects (10 or more recommended; the paper used 58)");
+            if (used_trials < 2 * nb) weak(std::to_string(used_trials) + " usable trials for " + std::to_string(nb) + " type bins (2 per bin or more recommended)");
+            if (data_bins * 2 < nb) weak("only " + std::to_string(data_bins) + " of " + std::to_string(nb) + " type bins rest on enough trials");
+            if (rep.signal_components == 0) weak("no breathing component rises above the scan noise");
+        }
         pn_weight_table_header& h = model.table_header;
         h = pn_weight_table_header{};
         h.kind = PN_TABLE_CUBIC_S_LINEAR_V;
@@ -533,9 +576,16 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
                 }
         }
         {
+            // The volume range of every scan, not only of the trials eq. 7 could use: the
+            // breathing components were learned from all of them (short trials such as a held
+            // maximum inhale or exhale carry the ends of the range, -1.5 .. +3 L, while the
+            // fitted trials span a few tenths of a litre each); within it w_m is the bins' line
+            // in v, which is what eq. 8 states. A table cut at the fitted trials' range would
+            // clamp every larger breath.
             double lo = 1e300, hi = -1e300;
             for (const TrialReport& tr : rep.trials)
                 if (tr.used) lo = std::min(lo, (double)tr.v_min), hi = std::max(hi, (double)tr.v_max);
+            for (size_t i = 0; i < N; ++i) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]);
             h.v_min = (float)lo;
             h.v_max = (float)hi;
             if (!(h.v_min < h.v_max)) h.v_max = h.v_min + 1e-3f;

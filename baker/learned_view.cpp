@@ -43,21 +43,35 @@ Status model_view_from_learned(const LearnedModel& model, const std::string& nam
     v.anchor = mesh.anchor;
     v.basis_count = (uint32_t)M;
 
-    PoissonSolver solver;
-    if (Status s = solver.init(mesh); !s) return Status::error(name + ": " + s.message());
-    std::vector<double> g(F * 9, 0.0), rest(V * 3), u(V * 3);
-    for (size_t t = 0; t < F; ++t) g[t * 9] = g[t * 9 + 4] = g[t * 9 + 8] = 1.0;
-    solver.solve(g.data(), rest.data());
+    // U_m = the displacement G_m produces on the template: the Poisson step is linear in the
+    // matrices, so Poisson(I + G_m) - Poisson(I) is the displacement solve of G_m alone (G_m is
+    // additive to D in eq. 4, here with D = I and no pose). As on the bake's exact path, the
+    // hands, feet and head are held still (bake.hpp, BakeOptions::hold_extremities): a learned
+    // G_m is non-zero over the whole connected body (a chest that grows taller would otherwise
+    // lift the head and arms by millimetres, and scan noise moves the hands).
+    std::vector<uint32_t> fixed;
+    {
+        std::vector<uint8_t> cls(V, (uint8_t)BodyClass::Torso);
+        for (size_t t = 0; t < F; ++t) {
+            const BodyClass c = body_class_of_part(mesh.part_names[mesh.part[t]]);
+            if (c == BodyClass::Head || c == BodyClass::Hand || c == BodyClass::Foot)
+                for (int k = 0; k < 3; ++k) cls[mesh.triangles[t * 3 + k]] = (uint8_t)c;
+        }
+        for (size_t i = 0; i < V; ++i)
+            if (cls[i] != (uint8_t)BodyClass::Torso) fixed.push_back((uint32_t)i);
+    }
+    DisplacementPoisson solver;
+    if (Status s = solver.init(mesh.vertices, mesh.triangles, mesh.anchor, fixed); !s) return Status::error(name + ": " + s.message());
+    std::vector<double> g(F * 9), u;
     v.displacement.resize(M);
     v.gradients.resize(M);
     for (size_t m = 0; m < M; ++m) {
         const float* G = model.bases.data() + m * F * 9;
         v.gradients[m].assign(G, G + F * 9);
-        for (size_t t = 0; t < F; ++t)
-            for (int k = 0; k < 9; ++k) g[t * 9 + k] = (k % 4 == 0 ? 1.0 : 0.0) + (double)G[t * 9 + k];
-        solver.solve(g.data(), u.data());
+        for (size_t i = 0; i < F * 9; ++i) g[i] = (double)G[i];
+        solver.solve(g.data(), u);
         v.displacement[m].resize(V * 3);
-        for (size_t i = 0; i < V * 3; ++i) v.displacement[m][i] = (float)(u[i] - rest[i]);
+        for (size_t i = 0; i < V * 3; ++i) v.displacement[m][i] = (float)u[i];
     }
 
     const pn_weight_table_header& th = model.table_header;

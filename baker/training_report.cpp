@@ -76,6 +76,8 @@ nlohmann::json stats_json(const LearnReport& r, const LearnOptions* opt) {
                                         {"largest_part_rotation_deg_per_l", round6(r.pose_degrees_per_litre[g])}};
     }
     j["gender"] = sexes;
+    j["signal_components"] = r.signal_components;
+    j["weaknesses"] = r.weaknesses;
     j["warnings"] = r.warnings;
     return j;
 }
@@ -100,6 +102,11 @@ std::string training_summary(const LearnReport& r, const LearnedModel& m) {
     for (size_t k = 0; k < m.components.size() && k < 20; ++k) o += " " + fmt("%.1f", 100.0 * m.components[k].variance_explained);
     o += "\n  correlation with volume:";
     for (size_t k = 0; k < m.components.size() && k < 8; ++k) o += " " + fmt("%+.2f", m.components[k].volume_correlation);
+    o += "\n  above the scan-noise floor: " + std::to_string(r.signal_components) + " of " + std::to_string(m.basis_count) + " components";
+    if (!r.weaknesses.empty()) {
+        o += "\n\nTHE MODEL IS WEAK:";
+        for (const std::string& w : r.weaknesses) o += "\n  - " + w;
+    }
     o += "\n\ntrials (breathing type s = chest share of the predicted volume change, maximum exhale to maximum inhale):\n";
     o += "  subject        sex     trial        scans  v range (L)      s      bin\n";
     for (const TrialReport& t : r.trials) {

@@ -83,6 +83,12 @@ struct BakeOptions {
     // Calibration: volume change = v and chest share = s on the measurement surface.
     bool calibrate = true;
     uint32_t calibration_v_knots = 9;  // v grid over the control range
+    // Control range the calibrated asset covers at least (the union with the model's table range).
+    float control_s_min = 0.f, control_s_max = 1.f, control_v_min = -1.f, control_v_max = 3.f;
+    // Exact path: the hands, feet and head are held still (Dirichlet) in the Poisson solves of
+    // G_m, so a torso that grows taller or wider does not carry them along; the arms, legs and
+    // neck between them and the torso absorb the motion smoothly.
+    bool hold_extremities = true;
     // CUBIC_S_LINEAR_V keeps pn_collapse available; Auto switches to BICUBIC when a linear-in-v
     // table cannot hold the calibration within linear_table_tolerance (relative volume error).
     TableChoice table = TableChoice::Auto;
@@ -115,6 +121,10 @@ struct BakeReport {
     double max_roughness_mm = 0;            // max |d_i - mean of neighbours| at (s, v_max), welded neighbours
     double max_displacement_mm = 0;         // at (s, v_max), over s
     double fit_rms_mm = 0;                  // fitted template torso to character surface
+    // How much the calibration changed the model's own weights (|v| >= 0.5 L): the range of the
+    // volume scale applied to the model's direction dw/dv (1 = the model already gives v), and
+    // the largest share of the chest-share correction in the calibrated weights (0..1).
+    double calibration_scale_min = 0, calibration_scale_max = 0, calibration_correction = 0;
     double seconds = 0;
     std::vector<std::string> notes;
     std::string json() const;
@@ -183,13 +193,17 @@ double triangle_region_volume_l(const std::vector<float>& vertices, const std::v
 // Poisson solve of per-triangle matrices on a mesh: displacement u (V x 3) minimising
 // sum over triangle edges |u_j - u_i - G_t (x_j - x_i)|^2, each connected component holding the
 // centroid of its anchor vertices (or, without any, of its lowest 1% of vertices) still.
+// With `fixed` vertices (Dirichlet u = 0, for example the hands, feet and head: breathing is a
+// torso effect), a component holding any of them keeps exactly those still instead, and the
+// motion the matrices ask for is absorbed by the free vertices between them.
 class DisplacementPoisson {
 public:
     DisplacementPoisson();
     ~DisplacementPoisson();
     DisplacementPoisson(const DisplacementPoisson&) = delete;
     DisplacementPoisson& operator=(const DisplacementPoisson&) = delete;
-    Status init(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles, const std::vector<uint32_t>& anchor);
+    Status init(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles, const std::vector<uint32_t>& anchor,
+                const std::vector<uint32_t>& fixed = {});
     // gradients: T x 9 row-major, in double. out: V x 3.
     void solve(const double* gradients, std::vector<double>& out) const;
 

@@ -85,6 +85,12 @@ struct LearnReport {
     std::vector<ScanRow> scan_rows;
     std::vector<pn_model_type_bin> bins;
     std::vector<std::string> warnings;    // sparse/empty bins, unusable trials, dropped components
+    // Breathing components whose variance rises clearly above the scan-noise floor (the median
+    // eigenvalue of the within-subject residuals: noise spreads evenly over all directions).
+    uint32_t signal_components = 0;
+    // Why the model is too weak to be trusted (also in `warnings`, prefixed "WEAK MODEL:"):
+    // few subjects or usable trials, types poorly covered, no component above the noise.
+    std::vector<std::string> weaknesses;
     // pose
     std::vector<double> pose_eigenvalues;
     std::vector<double> pose_correlation;

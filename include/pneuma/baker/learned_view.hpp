@@ -12,9 +12,12 @@ namespace pneuma::baker {
 
 // Fills `out` from `model`:
 // - the template mesh, parts, torso regions and anchor;
-// - gradients[m] = G_m, and displacement[m] = U_m = Poisson(I + G_m) - Poisson(I) on the
-//   template (paper eq. 4 with D = I and no pose: the Poisson step is linear in the matrices, so
-//   U_m is exactly the vertex field G_m produces; the anchor centroid, the feet, stays still);
+// - gradients[m] = G_m, and displacement[m] = U_m = the displacement Poisson solve of G_m on
+//   the template (= Poisson(I + G_m) - Poisson(I), paper eq. 4 with D = I and no pose: the
+//   Poisson step is linear in the matrices), with the hands, feet and head held still like the
+//   bake's exact path (BakeOptions::hold_extremities);
+// - the table's intercepts w(s, 0) are kept; the bake calibrates from the slope in v only
+//   (docs/characters.md, "Calibration"), so the character's rest shape is v = 0;
 // - the weight table, copied (both use the .pnb CUBIC_S_LINEAR_V layout);
 // - the breathing pose E(g, v): the model's per-part rotations (world frame, relative to the
 //   template) become per-joint rotations relative to the parent part, by the small-angle
