@@ -28,7 +28,7 @@ if(PNEUMA_BUILD_BAKER)
   # Body template, shape space, breathing generator, corpus and renderer. One binary so the
   # (slow, ~10 s) procedural template is built once and shared by all its cases.
   find_package(nlohmann_json 3.11 CONFIG REQUIRED)
-  add_executable(pneuma_body_tests main.cpp test_body_template.cpp test_shape_breathing.cpp test_corpus.cpp)
+  add_executable(pneuma_body_tests main.cpp test_body_template.cpp test_shape_breathing.cpp test_corpus.cpp test_e2e.cpp)
   target_link_libraries(pneuma_body_tests PRIVATE pneuma::baker nlohmann_json::nlohmann_json doctest::doctest)
   target_compile_definitions(pneuma_body_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -1,0 +1,157 @@
+// End to end: the project's own pipeline from a synthetic corpus to the runtime.
+//   synth (small corpus) -> learn -> BreathingModelView (learned_view) -> bake onto a
+//   shape-space body (exact path) -> .pnb -> runtime (pn_baked_load, pn_weights, pn_evaluate)
+// and, on the runtime's output over s in [0, 1], v in [-1, 3] L, the contracts of DESIGN.md:
+// volume change within 3% of v, chest share within 0.03 of s, hands, feet and head < 0.5 mm.
+// Shares the body tests' template cache (tests/CMakeLists.txt).
+#include <doctest/doctest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <unistd.h>
+
+#include "pneuma/baker/bake.hpp"
+#include "pneuma/baker/corpus.hpp"
+#include "pneuma/baker/io.hpp"
+#include "pneuma/baker/learn.hpp"
+#include "pneuma/baker/learned_view.hpp"
+#include "pneuma/baker/model_file.hpp"
+#include "pneuma/baker/shape_space.hpp"
+#include "pneuma/baker/synth_corpus.hpp"
+#include "pneuma/pneuma.h"
+
+using namespace pneuma::baker;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string temp_dir(const std::string& name) {
+    const fs::path p = fs::temp_directory_path() / ("pneuma_e2e_test_" + std::to_string(::getpid()) + "_" + name);
+    fs::remove_all(p);
+    return p.string();
+}
+
+struct Semantics {
+    double volume = 0, chest = 0, extremity_mm = 0, rest_mm = 0;
+};
+
+// Runtime deltas of the asset over the control grid, measured on the character's own (closed)
+// mesh: relative volume error, chest share error (|v| >= 0.5 L), extremity motion, and the
+// largest delta at v = 0.
+Semantics measure_asset(const std::vector<uint8_t>& pnb, const std::vector<float>& x, const std::vector<uint32_t>& tri,
+                        const std::vector<uint8_t>& region, const std::vector<uint8_t>& part,
+                        const std::vector<std::string>& part_names) {
+    Semantics r;
+    AlignedBytes img(pnb.data(), pnb.size());
+    pn_baked b;
+    REQUIRE(pn_baked_load(img.data(), img.size(), &b) == PN_OK);
+    const uint32_t N = (uint32_t)(x.size() / 3), M = pn_baked_basis_count(&b);
+    std::vector<uint8_t> extremity(N, 0);
+    for (size_t t = 0; t < tri.size() / 3; ++t) {
+        const BodyClass c = body_class_of_part(part_names[part[t]]);
+        if (c == BodyClass::Head || c == BodyClass::Hand || c == BodyClass::Foot)
+            for (int k = 0; k < 3; ++k) extremity[tri[t * 3 + k]] = 1;
+    }
+    std::array<double, 3> centre{0, 0, 0};
+    size_t nc = 0;
+    for (size_t t = 0; t < tri.size() / 3; ++t)
+        if (region[t] != kRegionNone)
+            for (int k = 0; k < 3; ++k, ++nc)
+                for (int d = 0; d < 3; ++d) centre[d] += x[size_t(tri[t * 3 + k]) * 3 + d];
+    for (double& c : centre) c /= (double)nc;
+    const double v0 = triangle_mesh_volume_l(x, tri), c0 = triangle_region_volume_l(x, tri, region, kRegionChest, centre);
+    std::vector<float> w(M), d(size_t(N) * 3), y(x.size());
+    for (float s : {0.f, 0.1f, 0.25f, 0.5f, 0.75f, 0.9f, 1.f})
+        for (float v : {-1.f, -0.5f, 0.f, 0.5f, 1.f, 2.f, 3.f}) {
+            REQUIRE(pn_weights(&b, s, v, w.data(), M) == PN_OK);
+            pn_eval_job job{};
+            job.baked = &b, job.weights = w.data(), job.k = M, job.out = d.data(), job.out_stride = 12, job.out_count = N;
+            REQUIRE(pn_evaluate(&job) == PN_OK);
+            for (size_t i = 0; i < y.size(); ++i) y[i] = x[i] + d[i];
+            const double dv = triangle_mesh_volume_l(y, tri) - v0;
+            const double dc = triangle_region_volume_l(y, tri, region, kRegionChest, centre) - c0;
+            double dmax = 0;
+            for (uint32_t i = 0; i < N; ++i) {
+                const double m = std::sqrt((double)d[i * 3] * d[i * 3] + (double)d[i * 3 + 1] * d[i * 3 + 1] + (double)d[i * 3 + 2] * d[i * 3 + 2]);
+                dmax = std::max(dmax, m);
+                if (extremity[i]) r.extremity_mm = std::max(r.extremity_mm, m * 1e3);
+            }
+            if (v == 0.f) {
+                r.rest_mm = std::max(r.rest_mm, dmax * 1e3);
+                continue;
+            }
+            r.volume = std::max(r.volume, std::fabs(dv - v) / std::fabs(v));
+            if (std::fabs(v) >= 0.5f) r.chest = std::max(r.chest, std::fabs(dc / dv - s));
+        }
+    return r;
+}
+
+}  // namespace
+
+TEST_CASE("end to end: synth -> learn -> bake onto shape-space bodies -> runtime keeps volume, chest share and still extremities") {
+    const RiggedBody& tmpl = default_template();
+    const std::string dir = temp_dir("corpus");
+    SynthOptions so;
+    so.subjects = 6;
+    so.scans_per_trial = 4;
+    so.seed = 1;
+    REQUIRE(write_synthetic_corpus(tmpl, so, dir).ok());
+    std::unique_ptr<ScanSource> src;
+    REQUIRE(open_corpus(dir, src).ok());
+    LearnedModel model;
+    LearnReport lrep;
+    const Status ls = learn_model(*src, LearnOptions{}, Progress{}, model, &lrep);
+    REQUIRE_MESSAGE(ls.ok(), ls.message());
+    // A 6-subject corpus is reported as a weak model, in plain words.
+    CHECK_FALSE(lrep.weaknesses.empty());
+    CHECK(lrep.signal_components >= 1);
+    // The table covers the volumes of every training scan (held maximum inhales included).
+    CHECK(model.table_header.v_max > 1.5f);
+    CHECK(model.table_header.v_min < -0.8f);
+
+    // Through the .pnml bytes, as `pneuma-bake bake --model` reads it.
+    std::vector<uint8_t> bytes;
+    REQUIRE(write_model(model, bytes).ok());
+    LearnedModel back;
+    REQUIRE(read_model(std::span<const uint8_t>(bytes.data(), bytes.size()), "e2e.pnml", back).ok());
+    BreathingModelView view;
+    const Status vs = model_view_from_learned(back, "e2e.pnml", view);
+    REQUIRE_MESSAGE(vs.ok(), vs.message());
+
+    // Two clearly different shape-space bodies with the template's topology.
+    ShapeParams tall;
+    tall.sex = BodySex::male, tall.height_m = 1.88, tall.bmi = 22, tall.shoulder_width = 0.6;
+    ShapeParams heavy;
+    heavy.sex = BodySex::female, heavy.height_m = 1.58, heavy.bmi = 32, heavy.hip_width = 0.6;
+    for (const ShapeParams& p : {tall, heavy}) {
+        const ShapedBody body = make_body(tmpl, p);
+        std::vector<float> x(body.positions.size() * 3);
+        for (size_t i = 0; i < body.positions.size(); ++i)
+            for (int k = 0; k < 3; ++k) x[i * 3 + k] = (float)body.positions[i][k];
+        REQUIRE(x.size() == view.vertices.size());
+        const Character ch = character_from_vertices(sex_name(p.sex), x, view.triangles);
+        BakeResult res;
+        const Status bs = bake_character(view, ch, BakeOptions{}, Progress{}, res);
+        REQUIRE_MESSAGE(bs.ok(), bs.message());
+        INFO(res.report.text());
+        CHECK(res.report.path == "exact");
+        const Semantics m = measure_asset(res.pnb, x, view.triangles, view.region, view.part, view.part_names);
+        INFO("volume error " << m.volume << ", chest share error " << m.chest << ", extremities " << m.extremity_mm
+                             << " mm, rest " << m.rest_mm << " mm");
+        CHECK(m.volume <= 0.03);
+        CHECK(m.chest <= 0.03);
+        CHECK(m.extremity_mm < 0.5);
+        CHECK(m.rest_mm < 0.05);  // v = 0 is the character's own rest shape
+        // The bake's own report agrees with the runtime measurement.
+        CHECK(res.report.max_volume_error <= 0.03);
+        CHECK(res.report.max_chest_share_error <= 0.03);
+        CHECK(res.report.max_extremity_motion_mm < 0.5);
+        // Level-of-detail errors are breathing-sized (millimetres to centimetres), not metres.
+        for (float e : res.report.lod_error_mm) CHECK(e < 100.f);
+    }
+    fs::remove_all(dir);
+}
