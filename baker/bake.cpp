@@ -902,8 +902,10 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
         if (!(lambda_lo > 0.5 && lambda_hi < 2.0)) {
             char b[300];
             std::snprintf(b, sizeof b,
-                          "WEAK MODEL: on this character the model's weights give between %.3g and %.3g times the asked volume change "
-                          "(calibration scales them by %.3g..%.3g); check the model's training report",
+                          exact ? "WEAK MODEL: on this character the model's weights give between %.3g and %.3g times the asked volume change "
+                                  "(calibration scales them by %.3g..%.3g); check the model's training report"
+                                : "calibration: the transferred bases with the model's weights give between %.3g and %.3g times the asked "
+                                  "volume change (scaled by %.3g..%.3g): the transfer changed their volume response, or the model is weak",
                           lambda_hi > 0 ? 1 / lambda_hi : 0.0, lambda_lo > 0 ? 1 / lambda_lo : 0.0, lambda_lo, lambda_hi);
             rep.notes.push_back(b);
         }
