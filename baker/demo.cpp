@@ -1,0 +1,293 @@
+// `pneuma-bake demo` (demo.hpp): every stage through the library calls the other commands use.
+#include "pneuma/baker/demo.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "pneuma/baker/bake.hpp"
+#include "pneuma/baker/body_template.hpp"
+#include "pneuma/baker/clip.hpp"
+#include "pneuma/baker/corpus.hpp"
+#include "pneuma/baker/io.hpp"
+#include "pneuma/baker/learn.hpp"
+#include "pneuma/baker/learned_view.hpp"
+#include "pneuma/baker/mesh_io.hpp"
+#include "pneuma/baker/model_file.hpp"
+#include "pneuma/baker/shape_space.hpp"
+#include "pneuma/baker/synth_corpus.hpp"
+#include "pneuma/baker/training_report.hpp"
+#include "pneuma/clip.h"
+#include "pneuma/pneuma.h"
+#include "svg.hpp"
+
+namespace pneuma::baker {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string html_escape(const std::string& s) {
+    std::string o;
+    for (char c : s) {
+        if (c == '<') o += "&lt;";
+        else if (c == '>') o += "&gt;";
+        else if (c == '&') o += "&amp;";
+        else o += c;
+    }
+    return o;
+}
+
+std::string read_text(const std::string& path) {
+    AlignedBytes b;
+    if (!read_file(path, b)) return "";
+    return std::string((const char*)b.data(), b.size());
+}
+
+// A sub-range of the whole run's progress.
+struct Stage {
+    const Progress* outer;
+    float lo, hi;
+    const char* name;
+    static bool fn(void* user, float f, const char*) {
+        Stage& s = *(Stage*)user;
+        return s.outer->report(s.lo + (s.hi - s.lo) * f, s.name);
+    }
+    Progress progress() { return Progress{&Stage::fn, this}; }
+};
+
+struct Body {
+    std::string name, label;
+    ShapeParams params;
+};
+
+}  // namespace
+
+Status run_demo(const DemoOptions& o, const std::function<void(const std::string&)>& say, const Progress& progress,
+                DemoResult& out) {
+    out = DemoResult{};
+    const auto t0 = std::chrono::steady_clock::now();
+    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    auto tell = [&](const std::string& s) {
+        char b[32];
+        std::snprintf(b, sizeof b, "[%6.1f s] ", elapsed());
+        if (say) say(b + s);
+    };
+    std::error_code ec;
+    fs::create_directories(o.out, ec);
+    if (ec) return Status::error("demo: cannot create the output folder '" + o.out + "': " + ec.message());
+    const std::string dir = o.out;
+    auto wrote = [&](const std::string& rel) { out.written.push_back(rel); };
+
+    // 1. The default template and the synthetic corpus.
+    tell("building the default body template (cached with PNEUMA_TEMPLATE_CACHE)");
+    progress.report(0.f, "template");
+    const RiggedBody& tmpl = default_template();
+    const std::string corpus = dir + "/corpus";
+    fs::remove_all(corpus, ec);
+    SynthOptions so;
+    so.subjects = o.subjects;
+    so.scans_per_trial = o.scans_per_trial;
+    so.seed = o.seed;
+    Stage st_synth{&progress, 0.05f, 0.15f, "synth"};
+    so.progress = st_synth.progress();
+    tell("synthesising a corpus of " + std::to_string(o.subjects) + " subjects");
+    SynthSummary ss;
+    if (Status s = write_synthetic_corpus(tmpl, so, corpus, &ss); !s) return s;
+    tell("  " + std::to_string(ss.scans) + " scans in corpus/");
+    wrote("corpus/");
+
+    // 2. Learn.
+    tell("learning the breathing model (the paper's sections 4-6)");
+    std::unique_ptr<ScanSource> src;
+    if (Status s = open_corpus(corpus, src); !s) return s;
+    LearnedModel model;
+    LearnReport lrep;
+    Stage st_learn{&progress, 0.15f, 0.55f, "learn"};
+    if (Status s = learn_model(*src, LearnOptions{}, st_learn.progress(), model, &lrep); !s) return s;
+    std::vector<uint8_t> bytes;
+    if (Status s = write_model(model, bytes); !s) return s;
+    if (Status s = write_file_atomic(dir + "/model.pnml", std::span<const uint8_t>(bytes.data(), bytes.size())); !s) return s;
+    wrote("model.pnml");
+    if (Status s = write_training_report(lrep, model, dir + "/model_report"); !s) return s;
+    wrote("model_report/");
+    for (const std::string& w : lrep.weaknesses) out.notes.push_back("model: " + w);
+    tell("  " + std::to_string(model.basis_count) + " components (" + std::to_string(lrep.signal_components) +
+         " above the noise floor), " + std::to_string(model.trial_count) + " trials" +
+         (lrep.weaknesses.empty() ? "" : "; the model is weak (see the page)"));
+    BreathingModelView view;
+    if (Status s = model_view_from_learned(model, "model.pnml", view); !s) return s;
+
+    // 3. The breath clip.
+    RawClip clip;
+    std::string clip_source;
+    if (!o.recording.empty() && fs::exists(o.recording)) {
+        tell("importing the recording " + o.recording);
+        AlignedBytes text;
+        if (Status s = read_file(o.recording, text, uint64_t(1) << 30); !s) return s;
+        ClipImportOptions io;
+        io.sample_rate_hz = 100.f;
+        ImportedRecording rec;
+        if (Status s = import_recording(std::string_view((const char*)text.data(), text.size()), o.recording, io, rec); !s) return s;
+        if (Status s = build_clip(rec, o.recording, ClipFitOptions{}, clip); !s) return s;
+        clip_source = "recording " + fs::path(o.recording).filename().string();
+    } else {
+        tell("making a procedural clip (rest breathing, " + std::to_string((int)o.clip_seconds) + " s)");
+        BreathBakeOptions b;
+        b.state_name = "rest";
+        pn_breath_params_preset(PN_BREATH_REST, &b.params);
+        b.params.rest_level_l = pn_breath_rest_mean(&b.params);
+        b.seconds = o.clip_seconds;
+        b.seed = (uint32_t)o.seed;
+        if (Status s = bake_breath(b, clip); !s) return s;
+        clip_source = "procedural rest breathing";
+    }
+    std::vector<uint8_t> clip_bytes;
+    if (Status s = write_clip(clip, clip_bytes); !s) return s;
+    if (Status s = write_file_atomic(dir + "/breath.pnc", std::span<const uint8_t>(clip_bytes.data(), clip_bytes.size())); !s) return s;
+    wrote("breath.pnc");
+    std::vector<BreathSample> samples;
+    {
+        AlignedBytes img(clip_bytes.data(), clip_bytes.size());
+        pn_clip c;
+        if (pn_result r = pn_clip_load(img.data(), img.size(), &c); r != PN_OK) return Status::error(std::string("demo: breath.pnc: ") + pn_result_message(r));
+        const float dur = pn_clip_duration(&c), rest = c.info->rest_level_l;
+        pn_clip_cursor cur;
+        pn_clip_cursor_reset(&cur);
+        const int n = std::max(2, (int)std::ceil(dur * 30.f));
+        std::vector<double> t, v, s;
+        for (int i = 0; i <= n; ++i) {
+            const float ti = dur * i / n;
+            float vi = 0, si = 0;
+            pn_clip_sample(&c, ti, 0, &cur, &vi, &si);
+            samples.push_back({ti, si, vi - rest});
+            t.push_back(ti), v.push_back(vi - rest), s.push_back(si);
+        }
+        svg::Panel pv("Volume v(t) relative to rest", "time (s)", "v (L)");
+        pv.line(t, v, svg::Color{40, 90, 200});
+        svg::Panel ps("Chest share s(t)", "time (s)", "s");
+        ps.line(t, s, svg::Color{200, 60, 40});
+        if (Status st = write_file_atomic(dir + "/clip.svg", svg::document("Breath clip: " + clip_source, {pv, ps}, 1, 720, 220)); !st) return st;
+        wrote("clip.svg");
+        tell("  " + clip_source + ", " + std::to_string((int)std::round(dur)) + " s");
+    }
+
+    // 4. Bake onto two bodies.
+    std::vector<Body> bodies(2);
+    bodies[0].name = "default", bodies[0].label = "default body (male, 1.75 m, BMI 24)";
+    bodies[1].name = "second", bodies[1].label = "second body (female, 1.60 m, BMI 31, wide hips)";
+    bodies[1].params.sex = BodySex::female, bodies[1].params.height_m = 1.60, bodies[1].params.bmi = 31, bodies[1].params.hip_width = 0.6;
+    std::vector<std::string> report_texts;
+    for (size_t i = 0; i < bodies.size(); ++i) {
+        const Body& b = bodies[i];
+        tell("baking onto the " + b.label);
+        const ShapedBody sb = make_body(tmpl, b.params);
+        std::vector<double> x(sb.positions.size() * 3);
+        for (size_t v = 0; v < sb.positions.size(); ++v)
+            for (int k = 0; k < 3; ++k) x[v * 3 + k] = sb.positions[v][k];
+        const std::string obj = dir + "/" + b.name + ".obj";
+        if (Status s = write_obj(obj, x, view.triangles, b.label); !s) return s;
+        wrote(b.name + ".obj");
+        BakeOutputs outs;
+        outs.pnb = dir + "/" + b.name + ".pnb";
+        outs.gltf = dir + "/" + b.name + "_breathing.glb";
+        outs.report_json = dir + "/" + b.name + "_report.json";
+        outs.report_text = dir + "/" + b.name + "_report.txt";
+        outs.heatmap_prefix = dir + "/" + b.name + "_heatmap";
+        outs.clip = samples;
+        Stage st_bake{&progress, 0.55f + 0.2f * i, 0.75f + 0.2f * i, "bake"};
+        BakeResult res;
+        if (Status s = bake_to_files(view, obj, ImportOptions{}, BakeOptions{}, outs, st_bake.progress(), res); !s) return s;
+        for (const char* f : {".pnb", "_breathing.glb", "_report.json", "_report.txt", "_heatmap_chest.png", "_heatmap_stomach.png"})
+            wrote(b.name + f);
+        char line[256];
+        std::snprintf(line, sizeof line, "  volume error %.2f%%, chest share error %.3f, hands/feet/head %.3f mm, %u of %u vertices move",
+                      res.report.max_volume_error * 100, res.report.max_chest_share_error, res.report.max_extremity_motion_mm,
+                      res.report.affected_count, res.report.vertex_count);
+        tell(line);
+        for (const std::string& n : res.report.notes)
+            if (n.rfind("WEAK MODEL", 0) == 0) out.notes.push_back(b.name + ": " + n);
+        report_texts.push_back(res.report.text());
+    }
+
+    // 5. The page.
+    tell("writing index.html");
+    std::string h;
+    h += "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Pneuma demo</title>\n"
+         "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
+         "img{max-width:100%;border:1px solid #ddd}pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:12px}"
+         ".row{display:flex;gap:1em;flex-wrap:wrap}.row figure{flex:1;min-width:300px;margin:0}"
+         "#view{width:100%;height:480px;background:#eef;border:1px solid #ccc}</style></head><body>\n";
+    h += "<h1>Pneuma: breathing for game characters</h1>\n<p>Everything on this page was made by <code>pneuma-bake demo</code> "
+         "from the project's own synthetic corpus: learned model, baked assets, clip and reports.</p>\n";
+    if (!out.notes.empty()) {
+        h += "<h2>Warnings</h2><ul>\n";
+        for (const std::string& n : out.notes) h += "<li>" + html_escape(n) + "</li>\n";
+        h += "</ul>\n";
+    }
+    h += "<h2>3D view</h2>\n<div id=\"view\" data-glb=\"default_breathing.glb\"></div>\n"
+         "<p id=\"view-status\">The 3D view needs three.js: run <code>scripts/demo-view.sh " + html_escape(dir) +
+         "</code> (installs three from npm into this folder and serves it), then open the page it prints.</p>\n"
+         "<script type=\"module\" src=\"view.js\"></script>\n";
+    h += "<h2>Heat maps at maximum inhale</h2>\n<p>|delta| per vertex, chest breathing (s = 1) and stomach breathing (s = 0), on both bodies (the paper's figures 2 and 13).</p>\n";
+    for (const Body& b : bodies) {
+        h += "<h3>" + html_escape(b.label) + "</h3><div class=\"row\">";
+        h += "<figure><img src=\"" + b.name + "_heatmap_chest.png\" alt=\"chest breathing heat map\"><figcaption>chest</figcaption></figure>";
+        h += "<figure><img src=\"" + b.name + "_heatmap_stomach.png\" alt=\"stomach breathing heat map\"><figcaption>stomach</figcaption></figure></div>\n";
+    }
+    h += "<h2>The breath clip</h2>\n<img src=\"clip.svg\" alt=\"clip plot\">\n";
+    h += "<h2>The learned model</h2>\n<img src=\"model_report/fig12_weight_functions.svg\" alt=\"w_m(s, v)\">\n"
+         "<div class=\"row\"><figure><img src=\"model_report/fig10_coefficient_vs_volume.svg\" alt=\"figure 10\"></figure>"
+         "<figure><img src=\"model_report/fig11_slopes_per_type.svg\" alt=\"figure 11\"></figure>"
+         "<figure><img src=\"model_report/variance_explained.svg\" alt=\"variance explained\"></figure></div>\n";
+    h += "<pre>" + html_escape(read_text(dir + "/model_report/summary.txt")) + "</pre>\n";
+    h += "<h2>Bake reports</h2>\n";
+    for (size_t i = 0; i < bodies.size(); ++i) h += "<pre>" + html_escape(report_texts[i]) + "</pre>\n";
+    h += "<h2>Files</h2><ul>\n";
+    for (const std::string& f : out.written) h += "<li><a href=\"" + f + "\">" + html_escape(f) + "</a></li>\n";
+    h += "</ul></body></html>\n";
+    if (Status s = write_file_atomic(dir + "/index.html", h); !s) return s;
+    wrote("index.html");
+    // The 3D view: three.js from ./node_modules (scripts/demo-view.sh installs it); plays the
+    // GLB's breathing animation and exposes the morph weights for the browser test.
+    const std::string js =
+        "// 3D view of the demo GLB (three.js, installed by scripts/demo-view.sh).\n"
+        "const status = document.getElementById('view-status');\n"
+        "window.pneumaView = {loaded: false, weights: () => null};\n"
+        "try {\n"
+        "  const THREE = await import('./node_modules/three/build/three.module.js');\n"
+        "  const {GLTFLoader} = await import('./node_modules/three/examples/jsm/loaders/GLTFLoader.js');\n"
+        "  const el = document.getElementById('view');\n"
+        "  const renderer = new THREE.WebGLRenderer({antialias: true});\n"
+        "  renderer.setSize(el.clientWidth, el.clientHeight);\n"
+        "  el.appendChild(renderer.domElement);\n"
+        "  const scene = new THREE.Scene();\n"
+        "  scene.background = new THREE.Color(0xeeeeff);\n"
+        "  scene.add(new THREE.HemisphereLight(0xffffff, 0x444444, 2.0));\n"
+        "  const sun = new THREE.DirectionalLight(0xffffff, 1.5); sun.position.set(1, 2, 3); scene.add(sun);\n"
+        "  const camera = new THREE.PerspectiveCamera(30, el.clientWidth / el.clientHeight, 0.05, 50);\n"
+        "  camera.position.set(0.8, 1.3, 3.2); camera.lookAt(0, 1.0, 0);\n"
+        "  const gltf = await new GLTFLoader().loadAsync(el.dataset.glb);\n"
+        "  scene.add(gltf.scene);\n"
+        "  const mixer = new THREE.AnimationMixer(gltf.scene);\n"
+        "  for (const clip of gltf.animations) mixer.clipAction(clip).play();\n"
+        "  let mesh = null;\n"
+        "  gltf.scene.traverse(o => { if (o.morphTargetInfluences && !mesh) mesh = o; });\n"
+        "  window.pneumaView = {loaded: true, animations: gltf.animations.length,\n"
+        "                       weights: () => mesh ? Array.from(mesh.morphTargetInfluences) : null};\n"
+        "  status.textContent = 'GLB loaded: ' + gltf.animations.length + ' animation(s), ' +\n"
+        "                       (mesh ? mesh.morphTargetInfluences.length : 0) + ' morph targets.';\n"
+        "  const clock = new THREE.Clock();\n"
+        "  renderer.setAnimationLoop(() => { mixer.update(clock.getDelta()); renderer.render(scene, camera); });\n"
+        "} catch (e) {\n"
+        "  status.textContent += ' (' + e + ')';\n"
+        "}\n";
+    if (Status s = write_file_atomic(dir + "/view.js", js); !s) return s;
+    wrote("view.js");
+    progress.report(1.f, "done");
+    tell("done: open " + dir + "/index.html");
+    return {};
+}
+
+}  // namespace pneuma::baker

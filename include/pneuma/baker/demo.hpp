@@ -1,0 +1,36 @@
+// `pneuma-bake demo`: the whole pipeline in one command, for a first look (README, issue 8).
+// synth (a small corpus) -> learn (.pnml + training report) -> bake onto the default body and
+// a second, clearly different shape-space body (.pnb, GLB with morph targets and a breathing
+// animation, heat maps, bake reports) -> a breath clip (procedural, or the real recording
+// when given) -> an HTML page (index.html) that shows all of it.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "pneuma/baker/status.hpp"
+
+namespace pneuma::baker {
+
+struct DemoOptions {
+    std::string out = "pneuma-demo";  // output folder (created; its corpus/ subfolder is replaced)
+    int subjects = 6;                 // synthetic corpus size (6: about 15 s to learn)
+    int scans_per_trial = 4;
+    uint64_t seed = 1;
+    float clip_seconds = 30.f;        // procedural clip length (rest breathing)
+    std::string recording;            // a respiration CSV (belt at 100 Hz); empty: procedural clip
+};
+
+struct DemoResult {
+    std::vector<std::string> written;  // every file, relative to out
+    std::vector<std::string> notes;    // weak-model warnings and bake notes worth reading
+};
+
+// Runs the demo. `say` receives one line per step (progress for humans); `progress` the
+// fraction of the whole run. Every file is written through write_file_atomic.
+Status run_demo(const DemoOptions& options, const std::function<void(const std::string&)>& say, const Progress& progress,
+                DemoResult& out);
+
+}  // namespace pneuma::baker
