@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -153,5 +154,40 @@ TEST_CASE("end to end: synth -> learn -> bake onto shape-space bodies -> runtime
         // Level-of-detail errors are breathing-sized (millimetres to centimetres), not metres.
         for (float e : res.report.lod_error_mm) CHECK(e < 100.f);
     }
+    fs::remove_all(dir);
+}
+
+TEST_CASE("pneuma-bake demo writes the assets, the GLB with its animation and the report page") {
+    const std::string dir = temp_dir("demo");
+    const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " demo --quiet --out " + dir;
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    for (const char* f : {"model.pnml", "breath.pnc", "clip.svg", "index.html", "view.js", "model_report/fig12_weight_functions.svg"})
+        CHECK_MESSAGE(fs::exists(dir + "/" + f), f);
+    std::string page;
+    {
+        AlignedBytes b;
+        REQUIRE(read_file(dir + "/index.html", b).ok());
+        page.assign((const char*)b.data(), b.size());
+    }
+    for (const char* body : {"default", "second"}) {
+        const std::string n = body;
+        for (const char* suffix : {".pnb", "_breathing.glb", "_report.json", "_report.txt", "_heatmap_chest.png", "_heatmap_stomach.png"}) {
+            const std::string f = n + suffix;
+            CHECK_MESSAGE(fs::exists(dir + "/" + f), f);
+            if (f.find(".png") != std::string::npos) CHECK_MESSAGE(page.find("src=\"" + f + "\"") != std::string::npos, f);
+        }
+        // The asset loads in the runtime; the GLB carries morph targets and an animation.
+        AlignedBytes pnb;
+        REQUIRE(read_file(dir + "/" + n + ".pnb", pnb).ok());
+        pn_baked b;
+        CHECK(pn_baked_load(pnb.data(), pnb.size(), &b) == PN_OK);
+        AlignedBytes glb;
+        REQUIRE(read_file(dir + "/" + n + "_breathing.glb", glb).ok());
+        const std::string head((const char*)glb.data(), std::min<size_t>(glb.size(), 200000));
+        CHECK(head.find("\"animations\"") != std::string::npos);
+        CHECK(head.find("\"targets\"") != std::string::npos);
+    }
+    CHECK(page.find("clip.svg") != std::string::npos);
+    CHECK(page.find("default_breathing.glb") != std::string::npos);
     fs::remove_all(dir);
 }
