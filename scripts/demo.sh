@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs the main job (for now the quick-start sample:
-# bake a small asset, load it in place, breathe it, print what it did).
+# Installs what is missing, builds, and runs the main job: the quick-start sample (bake a small
+# asset, load it in place, breathe it, print what it did), then `pneuma-bake demo` (synth ->
+# learn -> bake onto two bodies -> clip -> GLB, heat maps, plots, out/demo/index.html).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -9,3 +10,4 @@ cmake --build build -j"${JOBS:-2}" --target pneuma_quickstart pneuma-bake
 mkdir -p out
 build/samples/pneuma_quickstart out
 build/baker/pneuma-bake info out/quickstart.pnb | head -n 40
+build/baker/pneuma-bake demo --out out/demo
