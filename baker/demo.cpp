@@ -229,6 +229,8 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
     h += "<h2>3D view</h2>\n<div id=\"view\" data-glb=\"default_breathing.glb\"></div>\n"
          "<p id=\"view-status\">The 3D view needs three.js: run <code>scripts/demo-view.sh " + html_escape(dir) +
          "</code> (installs three from npm into this folder and serves it), then open the page it prints.</p>\n"
+         "<script type=\"importmap\">{\"imports\": {\"three\": \"./node_modules/three/build/three.module.js\", "
+         "\"three/addons/\": \"./node_modules/three/examples/jsm/\"}}</script>\n"
          "<script type=\"module\" src=\"view.js\"></script>\n";
     h += "<h2>Heat maps at maximum inhale</h2>\n<p>|delta| per vertex, chest breathing (s = 1) and stomach breathing (s = 0), on both bodies (the paper's figures 2 and 13).</p>\n";
     for (const Body& b : bodies) {
@@ -256,8 +258,8 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         "const status = document.getElementById('view-status');\n"
         "window.pneumaView = {loaded: false, weights: () => null};\n"
         "try {\n"
-        "  const THREE = await import('./node_modules/three/build/three.module.js');\n"
-        "  const {GLTFLoader} = await import('./node_modules/three/examples/jsm/loaders/GLTFLoader.js');\n"
+        "  const THREE = await import('three');\n"
+        "  const {GLTFLoader} = await import('three/addons/loaders/GLTFLoader.js');\n"
         "  const el = document.getElementById('view');\n"
         "  const renderer = new THREE.WebGLRenderer({antialias: true});\n"
         "  renderer.setSize(el.clientWidth, el.clientHeight);\n"

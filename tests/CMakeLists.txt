@@ -100,4 +100,10 @@ if(PNEUMA_BUILD_BAKER)
   add_test(NAME "tool: glTF output passes the Khronos glTF Validator"
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh $<TARGET_FILE:pneuma_tool_tests> ${CMAKE_BINARY_DIR}/npm)
   set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  # The demo's GLBs in three.js (the page's 3D view): loaded, animated, morph weights change.
+  add_test(NAME "demo: three.js loads the demo GLBs and their animation moves the morph weights"
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-demo.sh $<TARGET_FILE:pneuma-bake> ${CMAKE_BINARY_DIR}/npm-three)
+  set_tests_properties("demo: three.js loads the demo GLBs and their animation moves the morph weights" PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 600 FIXTURES_REQUIRED body_template
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/body_template.cache")
 endif()
