@@ -912,8 +912,10 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
         if (worst_correction > 0.5) {
             char b[300];
             std::snprintf(b, sizeof b,
-                          "WEAK MODEL: up to %.0f%% of the calibrated weights are the chest-share correction rather than the model's own "
-                          "breathing type (its types are poorly separated; more subjects or trials help)",
+                          exact ? "WEAK MODEL: up to %.0f%% of the calibrated weights are the chest-share correction rather than the model's own "
+                                  "breathing type (its types are poorly separated; more subjects or trials help)"
+                                : "calibration: up to %.0f%% of the calibrated weights are the chest-share correction rather than the model's own "
+                                  "breathing type (the transfer changed the bases' chest response, or the model's types are poorly separated)",
                           worst_correction * 100);
             rep.notes.push_back(b);
         }
