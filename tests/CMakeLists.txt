@@ -101,9 +101,9 @@ if(PNEUMA_BUILD_BAKER)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh $<TARGET_FILE:pneuma_tool_tests> ${CMAKE_BINARY_DIR}/npm)
   set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
   # The demo's GLBs in three.js (the page's 3D view): loaded, animated, morph weights change.
-  add_test(NAME "demo: three.js loads the demo GLBs and their animation moves the morph weights"
+  add_test(NAME "demo: the demo GLBs pass the glTF Validator and play in three.js (morph weights move)"
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-demo.sh $<TARGET_FILE:pneuma-bake> ${CMAKE_BINARY_DIR}/npm-three)
-  set_tests_properties("demo: three.js loads the demo GLBs and their animation moves the morph weights" PROPERTIES
+  set_tests_properties("demo: the demo GLBs pass the glTF Validator and play in three.js (morph weights move)" PROPERTIES
     SKIP_RETURN_CODE 77 TIMEOUT 600 FIXTURES_REQUIRED body_template
     ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/body_template.cache")
 endif()
