@@ -28,7 +28,7 @@ if(PNEUMA_BUILD_BAKER)
   # Body template, shape space, breathing generator, corpus and renderer. One binary so the
   # (slow, ~10 s) procedural template is built once and shared by all its cases.
   find_package(nlohmann_json 3.11 CONFIG REQUIRED)
-  add_executable(pneuma_body_tests main.cpp test_body_template.cpp test_shape_breathing.cpp test_corpus.cpp)
+  add_executable(pneuma_body_tests main.cpp test_body_template.cpp test_shape_breathing.cpp test_corpus.cpp test_e2e.cpp)
   target_link_libraries(pneuma_body_tests PRIVATE pneuma::baker nlohmann_json::nlohmann_json doctest::doctest)
   target_compile_definitions(pneuma_body_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -100,4 +100,10 @@ if(PNEUMA_BUILD_BAKER)
   add_test(NAME "tool: glTF output passes the Khronos glTF Validator"
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh $<TARGET_FILE:pneuma_tool_tests> ${CMAKE_BINARY_DIR}/npm)
   set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  # The demo's GLBs in three.js (the page's 3D view): loaded, animated, morph weights change.
+  add_test(NAME "demo: the demo GLBs pass the glTF Validator and play in three.js (morph weights move)"
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-demo.sh $<TARGET_FILE:pneuma-bake> ${CMAKE_BINARY_DIR}/npm-three)
+  set_tests_properties("demo: the demo GLBs pass the glTF Validator and play in three.js (morph weights move)" PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 600 FIXTURES_REQUIRED body_template
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/body_template.cache")
 endif()
