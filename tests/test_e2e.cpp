@@ -191,3 +191,88 @@ TEST_CASE("pneuma-bake demo writes the assets, the GLB with its animation and th
     CHECK(page.find("default_breathing.glb") != std::string::npos);
     fs::remove_all(dir);
 }
+
+#include "pneuma/baker/breathscape.hpp"
+
+// Issue 5's fidelity contract against the reference itself: on the template in rest pose,
+// the runtime's output from the baked .pnb equals BreathSCAPE's Poisson reconstruction (eq. 4
+// with D = I, no pose) of the learned model, within 0.1 mm max over a grid of (s, v),
+// quantization included. Calibration and the extremity hold are off, so the asset carries the
+// model's own weights and fields. Both sides are compared as the displacement breathing adds
+// from v = 0 at the same s: runtime(s, v) - runtime(s, 0) against
+// Poisson(I + sum_m w_m(s, v) G_m) - Poisson(I + sum_m w_m(s, 0) G_m).
+TEST_CASE("end to end: runtime output of a learned bake equals the BreathSCAPE Poisson solve within 0.1 mm") {
+    const RiggedBody& tmpl = default_template();
+    const std::string dir = temp_dir("fidelity");
+    SynthOptions so;
+    so.subjects = 6;
+    so.scans_per_trial = 4;
+    so.seed = 2;
+    REQUIRE(write_synthetic_corpus(tmpl, so, dir).ok());
+    std::unique_ptr<ScanSource> src;
+    REQUIRE(open_corpus(dir, src).ok());
+    LearnedModel model;
+    REQUIRE(learn_model(*src, LearnOptions{}, Progress{}, model, nullptr).ok());
+    BreathingModelView view;
+    REQUIRE(model_view_from_learned(model, "fidelity.pnml", view).ok());
+
+    const Character ch = character_from_vertices("template", view.vertices, view.triangles);
+    BakeOptions o;
+    o.calibrate = false;
+    o.hold_extremities = false;
+    o.normals = false;
+    o.sparsity_tolerance_m = 0.f;
+    BakeResult res;
+    const Status bs = bake_character(view, ch, o, Progress{}, res);
+    REQUIRE_MESSAGE(bs.ok(), bs.message());
+    CHECK(res.report.path == "exact");
+    AlignedBytes img(res.pnb.data(), res.pnb.size());
+    pn_baked b;
+    REQUIRE(pn_baked_load(img.data(), img.size(), &b) == PN_OK);
+    const uint32_t N = pn_baked_vertex_count(&b), M = pn_baked_basis_count(&b);
+    REQUIRE(N == view.vertices.size() / 3);
+
+    BreathScape ref;
+    REQUIRE(ref.init(model).ok());
+    const size_t F = model.mesh.triangle_count(), P = model.part_count();
+    std::vector<float> identity(F * 9, 0.f), no_pose(P * 3, 0.f);
+    for (size_t t = 0; t < F; ++t) identity[t * 9] = identity[t * 9 + 4] = identity[t * 9 + 8] = 1.f;
+    BreathParams bp;
+    bp.intrinsic_shape = identity.data();
+    bp.pose = no_pose.data();
+    bp.pose_intensity = 0.0;
+    std::vector<double> x;
+    bp.s = 0.5, bp.v = 0.0;
+    ref.reconstruct(bp, x);  // Poisson(I + sum w(s, 0) G): compared below as the offset at v = 0
+    const float s_lo = model.table_header.s_min, s_hi = model.table_header.s_max;
+    const float v_lo = model.table_header.v_min, v_hi = model.table_header.v_max;
+    std::vector<float> w(M), d(size_t(N) * 3), d0(size_t(N) * 3);
+    std::vector<double> y, y0;
+    double worst_mm = 0, largest_mm = 0;
+    for (int i = 0; i <= 4; ++i)
+        for (int j = 0; j <= 5; ++j) {
+            const float s = s_lo + (s_hi - s_lo) * i / 4.f, v = v_lo + (v_hi - v_lo) * j / 5.f;
+            auto runtime = [&](float vv, std::vector<float>& out) {
+                REQUIRE(pn_weights(&b, s, vv, w.data(), M) == PN_OK);
+                pn_eval_job job{};
+                job.baked = &b, job.weights = w.data(), job.k = M, job.out = out.data(), job.out_stride = 12, job.out_count = N;
+                REQUIRE(pn_evaluate(&job) == PN_OK);
+            };
+            runtime(v, d);
+            runtime(0.f, d0);
+            bp.s = s, bp.v = v;
+            ref.reconstruct(bp, y);
+            bp.v = 0.0;
+            ref.reconstruct(bp, y0);
+            // Displacement from v = 0 on both sides: what breathing adds at this type.
+            for (size_t k = 0; k < size_t(N) * 3; ++k) {
+                const double a = (double)d[k] - (double)d0[k], r = y[k] - y0[k];
+                worst_mm = std::max(worst_mm, std::fabs(a - r) * 1e3);
+                largest_mm = std::max(largest_mm, std::fabs(r) * 1e3);
+            }
+        }
+    MESSAGE("max |runtime - BreathSCAPE| " << worst_mm << " mm, largest reference displacement " << largest_mm << " mm");
+    CHECK(largest_mm > 1.0);  // the comparison is over real breathing, not a still body
+    CHECK(worst_mm <= 0.1);
+    fs::remove_all(dir);
+}
