@@ -28,17 +28,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string html_escape(const std::string& s) {
-    std::string o;
-    for (char c : s) {
-        if (c == '<') o += "&lt;";
-        else if (c == '>') o += "&gt;";
-        else if (c == '&') o += "&amp;";
-        else o += c;
-    }
-    return o;
-}
-
 std::string read_text(const std::string& path) {
     AlignedBytes b;
     if (!read_file(path, b)) return "";
@@ -223,18 +212,18 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
          "from the project's own synthetic corpus: learned model, baked assets, clip and reports.</p>\n";
     if (!out.notes.empty()) {
         h += "<h2>Warnings</h2><ul>\n";
-        for (const std::string& n : out.notes) h += "<li>" + html_escape(n) + "</li>\n";
+        for (const std::string& n : out.notes) h += "<li>" + svg::esc(n) + "</li>\n";
         h += "</ul>\n";
     }
     h += "<h2>3D view</h2>\n<div id=\"view\" data-glb=\"default_breathing.glb\"></div>\n"
-         "<p id=\"view-status\">The 3D view needs three.js: run <code>scripts/demo-view.sh " + html_escape(dir) +
+         "<p id=\"view-status\">The 3D view needs three.js: run <code>scripts/demo-view.sh " + svg::esc(dir) +
          "</code> (installs three from npm into this folder and serves it), then open the page it prints.</p>\n"
          "<script type=\"importmap\">{\"imports\": {\"three\": \"./node_modules/three/build/three.module.js\", "
          "\"three/addons/\": \"./node_modules/three/examples/jsm/\"}}</script>\n"
          "<script type=\"module\" src=\"view.js\"></script>\n";
     h += "<h2>Heat maps at maximum inhale</h2>\n<p>|delta| per vertex, chest breathing (s = 1) and stomach breathing (s = 0), on both bodies (the paper's figures 2 and 13).</p>\n";
     for (const Body& b : bodies) {
-        h += "<h3>" + html_escape(b.label) + "</h3><div class=\"row\">";
+        h += "<h3>" + svg::esc(b.label) + "</h3><div class=\"row\">";
         h += "<figure><img src=\"" + b.name + "_heatmap_chest.png\" alt=\"chest breathing heat map\"><figcaption>chest</figcaption></figure>";
         h += "<figure><img src=\"" + b.name + "_heatmap_stomach.png\" alt=\"stomach breathing heat map\"><figcaption>stomach</figcaption></figure></div>\n";
     }
@@ -243,11 +232,11 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
          "<div class=\"row\"><figure><img src=\"model_report/fig10_coefficient_vs_volume.svg\" alt=\"figure 10\"></figure>"
          "<figure><img src=\"model_report/fig11_slopes_per_type.svg\" alt=\"figure 11\"></figure>"
          "<figure><img src=\"model_report/variance_explained.svg\" alt=\"variance explained\"></figure></div>\n";
-    h += "<pre>" + html_escape(read_text(dir + "/model_report/summary.txt")) + "</pre>\n";
+    h += "<pre>" + svg::esc(read_text(dir + "/model_report/summary.txt")) + "</pre>\n";
     h += "<h2>Bake reports</h2>\n";
-    for (size_t i = 0; i < bodies.size(); ++i) h += "<pre>" + html_escape(report_texts[i]) + "</pre>\n";
+    for (size_t i = 0; i < bodies.size(); ++i) h += "<pre>" + svg::esc(report_texts[i]) + "</pre>\n";
     h += "<h2>Files</h2><ul>\n";
-    for (const std::string& f : out.written) h += "<li><a href=\"" + f + "\">" + html_escape(f) + "</a></li>\n";
+    for (const std::string& f : out.written) h += "<li><a href=\"" + f + "\">" + svg::esc(f) + "</a></li>\n";
     h += "</ul></body></html>\n";
     if (Status s = write_file_atomic(dir + "/index.html", h); !s) return s;
     wrote("index.html");

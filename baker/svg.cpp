@@ -6,7 +6,6 @@
 #include <cstdio>
 
 namespace pneuma::baker::svg {
-namespace {
 
 std::string esc(const std::string& s) {
     std::string o;
@@ -18,6 +17,8 @@ std::string esc(const std::string& s) {
     }
     return o;
 }
+
+namespace {
 std::string rgb(Color c) {
     char b[32];
     std::snprintf(b, sizeof(b), "rgb(%d,%d,%d)", c.r, c.g, c.b);

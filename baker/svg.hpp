@@ -7,6 +7,9 @@
 
 namespace pneuma::baker::svg {
 
+// Escapes <, > and & for SVG and HTML text.
+std::string esc(const std::string& s);
+
 struct Color {
     int r = 0, g = 0, b = 0;
 };
