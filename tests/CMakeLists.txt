@@ -107,3 +107,15 @@ if(PNEUMA_BUILD_BAKER)
     SKIP_RETURN_CODE 77 TIMEOUT 600 FIXTURES_REQUIRED body_template
     ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/body_template.cache")
 endif()
+
+# Every pneuma-bake command shown in README.md and docs/*.md: options checked against the
+# tool's usage, and run for real where the test can prepare the inputs in seconds.
+if(PNEUMA_BUILD_BAKER)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME "docs: every pneuma-bake command in README.md and docs/*.md"
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py $<TARGET_FILE:pneuma-bake>
+                     ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands)
+    set_tests_properties("docs: every pneuma-bake command in README.md and docs/*.md" PROPERTIES TIMEOUT 120)
+  endif()
+endif()

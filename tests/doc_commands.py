@@ -1,0 +1,158 @@
+#!/usr/bin/env python3
+"""Every `pneuma-bake` command shown in README.md and docs/*.md, checked against the tool.
+
+Usage: doc_commands.py PNEUMA_BAKE SOURCE_DIR WORK_DIR
+
+Commands are taken from ```sh fenced blocks and from 4-space indented blocks; a trailing
+backslash joins lines, a ` # ` starts a comment. Each command gets two checks:
+  1. options: the tool's usage text for that command (printed on a bad argument) names the
+     command and every --option the doc line uses, so a renamed or removed option fails here;
+  2. run: commands whose inputs the test can prepare in seconds are run for real, in order, in
+     WORK_DIR (prepared inputs: a spirometer flow CSV, the golden model, a character reconstructed
+     from it, a procedural clip). They must exit 0 and write the files they name with --out.
+Commands that need a learned corpus or the full body template (synth, render, learn, demo)
+get the options check only: they take minutes, and their own tests (body:, learn:, demo:) run them.
+Usage synopses (lines with [optional] parts or a|b alternatives) get the options check only.
+"""
+import math
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+
+HEAVY = {"synth", "render", "learn", "demo"}
+
+
+def extract(path):
+    """(line number, command) for every pneuma-bake command in the file's shell blocks."""
+    out = []
+    lines = open(path, encoding="utf-8").read().split("\n")
+    fenced = False
+    fence_sh = False
+    pending, pending_line = "", 0
+    prev_blank = True
+    for n, raw in enumerate(lines, 1):
+        if raw.startswith("```"):
+            if not fenced:
+                fenced, fence_sh = True, raw.strip() in ("```sh", "```bash", "```shell")
+            else:
+                fenced = False
+            prev_blank = False
+            continue
+        in_block = (fenced and fence_sh) or (not fenced and raw.startswith("    ") and prev_blank_or_code(lines, n))
+        prev_blank = raw.strip() == ""
+        if not in_block:
+            continue
+        text = raw.strip()
+        if pending:
+            text = pending + " " + text
+        else:
+            pending_line = n
+        if text.endswith("\\"):
+            pending = text[:-1].rstrip()
+            continue
+        pending = ""
+        text = re.split(r"\s#\s", " " + text, maxsplit=1)[0].strip()
+        first = text.split(" ", 1)[0]
+        if first == "pneuma-bake" or first.endswith("/pneuma-bake"):
+            out.append((pending_line, text))
+    return out
+
+
+def prev_blank_or_code(lines, n):
+    """An indented line is code when the block it is in starts after a blank line (Markdown)."""
+    i = n - 2
+    while i >= 0 and lines[i].startswith("    "):
+        i -= 1
+    return i < 0 or lines[i].strip() == ""
+
+
+def write_flow_csv(path):
+    """60 s of spirometer flow at 100 Hz: 15 breaths/min, 0.5 L tidal volume, a little noise."""
+    with open(path, "w") as f:
+        f.write("time_s,flow (L/s)\n")
+        for i in range(6000):
+            t = i / 100.0
+            flow = 0.25 * 2 * math.pi / 4.0 * math.sin(2 * math.pi * t / 4.0) + 0.004 * math.sin(37.0 * t)
+            f.write(f"{t:.2f},{flow:.5f}\n")
+
+
+def write_belts_csv(path):
+    """60 s of two respiration belts at 50 Hz (arbitrary units), the rib cage leading slightly."""
+    with open(path, "w") as f:
+        f.write("time_s,ribcage,abdomen\n")
+        for i in range(3000):
+            t = i / 50.0
+            ph = 2 * math.pi * t / 4.2
+            f.write(f"{t:.2f},{2.0 + 0.8 * math.sin(ph):.4f},{1.5 + 0.4 * math.sin(ph - 0.2):.4f}\n")
+
+
+def main():
+    exe, src, work = sys.argv[1], sys.argv[2], sys.argv[3]
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    docs = [os.path.join(src, "README.md")] + sorted(
+        os.path.join(src, "docs", f) for f in os.listdir(os.path.join(src, "docs")) if f.endswith(".md"))
+
+    def tool(args, check=True):
+        r = subprocess.run([exe] + args, cwd=work, capture_output=True, text=True, timeout=120)
+        if check and r.returncode != 0:
+            sys.exit(f"preparing inputs: pneuma-bake {' '.join(args)} failed ({r.returncode}):\n{r.stderr}")
+        return r
+
+    # Inputs the doc commands refer to.
+    write_flow_csv(os.path.join(work, "session3.csv"))
+    write_belts_csv(os.path.join(work, "belts.csv"))
+    shutil.copy(os.path.join(src, "tests", "data", "golden_v1.pnml"), os.path.join(work, "model.pnml"))
+    tool(["reconstruct", "--model", "model.pnml", "--s", "0.5", "--v", "0", "--out", "hero.obj"])
+    tool(["breath", "--state", "rest", "--seconds", "20", "--out", "breath.pnc"])
+    with open(os.path.join(work, "biped_map.json"), "w") as f:
+        f.write('{"hips": "Bip01 Pelvis", "spine": "Bip01 Spine", "neck": "Bip01 Neck", "head": "Bip01 Head"}\n')
+    substitute = {"hero.glb": "hero.obj"}  # the doc's character, reconstructed from the golden model
+
+    failures, ran, checked = [], 0, 0
+    for doc in docs:
+        for line, cmd in extract(doc):
+            where = f"{os.path.relpath(doc, src)}:{line}"
+            try:
+                words = shlex.split(cmd)
+            except ValueError as e:
+                failures.append(f"{where}: not a valid shell command ({e}): {cmd}")
+                continue
+            if len(words) < 2:
+                failures.append(f"{where}: no command: {cmd}")
+                continue
+            name = words[1]
+            # 1. Options: the usage text names the command and every option used.
+            r = tool([name, "--pneuma-doc-check", "x"], check=False)
+            usage = r.stderr + r.stdout
+            checked += 1
+            if r.returncode == 0 or "unknown command" in usage:
+                failures.append(f"{where}: '{name}' is not a pneuma-bake command: {cmd}")
+                continue
+            for w in words[2:]:
+                if w.startswith("--") and not re.search(re.escape(w) + r"(?![\w-])", usage):
+                    failures.append(f"{where}: option {w} is not in `pneuma-bake {name}`'s usage: {cmd}")
+            synopsis = "[" in cmd or any("|" in w for w in words)
+            if synopsis or name in HEAVY:
+                continue
+            # 2. Run it for real.
+            args = [substitute.get(w, w) for w in words[1:]]
+            r = tool(args, check=False)
+            ran += 1
+            if r.returncode != 0:
+                failures.append(f"{where}: exit {r.returncode}: {cmd}\n{r.stderr.strip()}")
+                continue
+            for i, w in enumerate(args[:-1]):
+                if w == "--out" and not os.path.exists(os.path.join(work, args[i + 1])):
+                    failures.append(f"{where}: did not write {args[i + 1]}: {cmd}")
+    print(f"doc commands: {checked} options-checked, {ran} run, {len(failures)} failures")
+    for f in failures:
+        print("FAIL " + f)
+    return 1 if failures or checked == 0 else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
