@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <vector>
 
 #include "pneuma/baker/baked_writer.hpp"
@@ -19,12 +20,13 @@
 
 namespace {
 
-// Levels of detail: up to this distance (m), evaluate the bases whose error is within this many mm.
+// Levels of detail: up to this distance (m), evaluate the first `fraction` of the bases. An
+// engine can instead pick k from an error budget: pn_baked_lod_for_error(baked, max_mm).
 struct Lod {
     const char* name;
     float max_distance_m;
-    float max_error_mm;  // < 0: all bases
-    uint32_t k = 0;      // bases evaluated, from the asset
+    float fraction;  // of the bases; 0: no shape evaluation
+    uint32_t k = 0;  // bases evaluated, from the asset
 };
 
 struct Npc {
@@ -59,9 +61,9 @@ int main(int argc, char** argv) {
     const uint32_t npc_count = argc > 2 ? uint32_t(std::strtoul(argv[2], nullptr, 10)) : 400;
     const uint32_t m = baked.basis_count(), a = baked.affected_count(), j = baked.joint_count();
 
-    Lod lods[] = {{"near", 8.f, -1.f}, {"mid", 20.f, 1.0f}, {"far", 45.f, 3.0f}, {"frozen", 1e30f, 0.f}};
+    Lod lods[] = {{"near", 8.f, 1.f}, {"mid", 20.f, 0.5f}, {"far", 40.f, 0.25f}, {"frozen", 1e30f, 0.f}};
     const int lod_count = 4;
-    for (Lod& l : lods) l.k = l.max_error_mm < 0 ? m : l.max_error_mm == 0 ? 0 : pn_baked_lod_for_error(baked.c(), l.max_error_mm);
+    for (Lod& l : lods) l.k = l.fraction <= 0 ? 0 : std::max(1u, uint32_t(std::lround(l.fraction * float(m))));
     std::printf("asset: %u vertices, %u move, %u bases; %u NPCs; kernels %s\n", baked.vertex_count(), a, m, npc_count,
                 pn_isa_name(pn_active_isa()));
     for (const Lod& l : lods)
@@ -95,8 +97,8 @@ int main(int argc, char** argv) {
     const int frames = 240;
     double total_ms = 0;
     for (int frame = 0; frame < frames; ++frame) {
-        // The camera walks along the crowd, so NPCs change level of detail as it passes.
-        const float cam_x = 0.5f * float(frame), cam_z = -5.f;
+        // The camera walks along the crowd and back, so NPCs change level of detail as it passes.
+        const float cam_x = 20.f - 20.f * std::cos(6.2831853f * float(frame) / float(frames)), cam_z = -5.f;
         const auto t0 = std::chrono::steady_clock::now();
         uint32_t lod_n[4] = {0, 0, 0, 0};
         for (Npc& n : npcs) {
