@@ -3,7 +3,7 @@
 
 Usage: doc_commands.py PNEUMA_BAKE SOURCE_DIR WORK_DIR
 
-Commands are taken from ```sh fenced blocks and from 4-space indented blocks; a trailing
+Commands are taken from ```sh (or unlabelled) fenced blocks and from 4-space indented blocks; a trailing
 backslash joins lines, a ` # ` starts a comment. Each command gets two checks:
   1. options: the tool's usage text for that command (printed on a bad argument) names the
      command and every --option the doc line uses, so a renamed or removed option fails here;
@@ -36,7 +36,7 @@ def extract(path):
     for n, raw in enumerate(lines, 1):
         if raw.startswith("```"):
             if not fenced:
-                fenced, fence_sh = True, raw.strip() in ("```sh", "```bash", "```shell")
+                fenced, fence_sh = True, raw.strip() in ("```", "```sh", "```bash", "```shell", "```console")
             else:
                 fenced = False
             prev_blank = False
@@ -70,13 +70,20 @@ def prev_blank_or_code(lines, n):
 
 
 def write_flow_csv(path):
-    """60 s of spirometer flow at 100 Hz: 15 breaths/min, 0.5 L tidal volume, a little noise."""
+    """60 s of spirometer flow at 100 Hz: 15 breaths/min, 0.5 L tidal volume. Inspiration is a
+    half sine over 1.5 s, expiration a passive exponential decay (tau 0.5 s, so the signal dwells
+    at its end-expiratory side), plus a small sensor offset and noise."""
     with open(path, "w") as f:
         f.write("time_s,flow (L/s)\n")
+        period, ti, vt, tau = 4.0, 1.5, 0.5, 0.5
         for i in range(6000):
             t = i / 100.0
-            flow = 0.25 * 2 * math.pi / 4.0 * math.sin(2 * math.pi * t / 4.0) + 0.004 * math.sin(37.0 * t)
-            f.write(f"{t:.2f},{flow:.5f}\n")
+            ph = t % period
+            if ph < ti:
+                flow = vt * math.pi / (2 * ti) * math.sin(math.pi * ph / ti)
+            else:
+                flow = -vt / tau * math.exp(-(ph - ti) / tau) / (1 - math.exp(-(period - ti) / tau))
+            f.write(f"{t:.2f},{flow + 0.01 + 0.004 * math.sin(37.0 * t):.5f}\n")
 
 
 def write_belts_csv(path):
@@ -137,11 +144,13 @@ def main():
                     failures.append(f"{where}: option {w} is not in `pneuma-bake {name}`'s usage: {cmd}")
             synopsis = "[" in cmd or any("|" in w for w in words)
             if synopsis or name in HEAVY:
+                print(f"options  {where}: {cmd}")
                 continue
             # 2. Run it for real.
             args = [substitute.get(w, w) for w in words[1:]]
             r = tool(args, check=False)
             ran += 1
+            print(f"run      {where}: {cmd}")
             if r.returncode != 0:
                 failures.append(f"{where}: exit {r.returncode}: {cmd}\n{r.stderr.strip()}")
                 continue
