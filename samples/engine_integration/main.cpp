@@ -139,7 +139,10 @@ int main(int argc, char** argv) {
         // 1. Sample the breath: volume v (litres from rest), chest share s, pose intensity.
         pn_breath_output out;
         pn_breath_event events[4];
-        pn_breath_npc_update(&npc, &params, dt, &out, events, 4);
+        if (pn_result r = pn_breath_npc_update(&npc, &params, dt, &out, events, 4); r != PN_OK) {
+            std::fprintf(stderr, "update: %s\n", pn_result_message(r));
+            return 1;
+        }
 
         // 2. Weights w_m(s, v) for every basis.
         baked.weights(out.s, out.v, weights.data(), uint32_t(weights.size()));
