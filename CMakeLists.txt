@@ -29,6 +29,14 @@ if(PNEUMA_SANITIZE)
   add_link_options(-fsanitize=${PNEUMA_SANITIZE})
 endif()
 
+if(PNEUMA_BUILD_FUZZ)  # every library the harnesses link gets libFuzzer coverage and ASan + UBSan
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PNEUMA_BUILD_FUZZ needs clang (libFuzzer)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(runtime)
 if(PNEUMA_BUILD_VULKAN)
   add_subdirectory(runtime/vulkan)

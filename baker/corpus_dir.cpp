@@ -73,7 +73,7 @@ Status open_corpus(const std::string& path, std::unique_ptr<ScanSource>& out) {
         if (j.contains("anchor")) {
             if (!j["anchor"].is_array()) return Status::error(mname + ": 'anchor' must be an array of vertex indices");
             for (const auto& a : j["anchor"]) {
-                if (!a.is_number_unsigned()) return Status::error(mname + ": 'anchor' must hold vertex indices");
+                if (!a.is_number_unsigned() || a.get<uint64_t>() > UINT32_MAX) return Status::error(mname + ": 'anchor' must hold vertex indices");
                 m.anchor.push_back(a.get<uint32_t>());
             }
         }

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -66,17 +67,27 @@ double slice_mean(const std::vector<Vec3>& P, double y, double tol, double xlo, 
 }  // namespace
 
 Status read_obj_mesh(const std::string& path, const TemplateImportOptions& options, TriMesh& out) {
+    // Limits (refused with a message, never allocated): the file size, vertices, triangles and
+    // corners per face. A face stores its group as an index into the group names, so memory
+    // stays linear in the file size (a long group name is not copied per face).
+    std::error_code ec;
+    const uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+    if (!ec && file_bytes > options.max_file_bytes)
+        return Status::error(path + ": file is " + std::to_string(file_bytes) + " bytes, above the limit of " +
+                             std::to_string(options.max_file_bytes));
     std::ifstream in(path);
     if (!in) return Status::error(path + ": cannot open");
     std::vector<Vec3> v;
     struct Face {
-        std::vector<long> idx;
-        std::string group;
+        size_t first;  // into corners
+        uint32_t count, group;
     };
     std::vector<Face> faces;
-    std::string line, group;
-    bool has_body_group = false;
-    size_t line_no = 0;
+    std::vector<long> corners;  // every face's vertex indices, one flat array
+    std::vector<std::string> groups{""};
+    std::string line;
+    uint32_t group = 0;
+    size_t line_no = 0, triangles = 0;
     while (std::getline(in, line)) {
         ++line_no;
         if (line.size() < 2) continue;
@@ -84,37 +95,50 @@ Status read_obj_mesh(const std::string& path, const TemplateImportOptions& optio
             std::istringstream s(line.substr(2));
             Vec3 p;
             if (!(s >> p.x >> p.y >> p.z)) return Status::error(path + ":" + std::to_string(line_no) + ": bad vertex line");
+            if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+                return Status::error(path + ":" + std::to_string(line_no) + ": vertex coordinate is not finite");
+            if (v.size() >= options.max_vertices)
+                return Status::error(path + ":" + std::to_string(line_no) + ": more than " + std::to_string(options.max_vertices) + " vertices");
             v.push_back(p);
         } else if (line[0] == 'g' && line[1] == ' ') {
-            group = line.substr(2);
-            while (!group.empty() && (group.back() == '\r' || group.back() == ' ')) group.pop_back();
-            if (group == "body") has_body_group = true;
+            std::string name = line.substr(2);
+            while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+            if (name != groups[group]) {
+                group = (uint32_t)groups.size();
+                groups.push_back(std::move(name));
+            }
         } else if (line[0] == 'f' && line[1] == ' ') {
             std::istringstream s(line.substr(2));
-            Face f;
-            f.group = group;
+            Face f{corners.size(), 0, group};
             std::string tok;
             while (s >> tok) {
                 const long i = std::strtol(tok.c_str(), nullptr, 10);
                 if (i == 0) return Status::error(path + ":" + std::to_string(line_no) + ": bad face index '" + tok + "'");
-                f.idx.push_back(i > 0 ? i - 1 : long(v.size()) + i);
+                const long r = i > 0 ? i - 1 : long(v.size()) + i;
+                if (r < 0) return Status::error(path + ":" + std::to_string(line_no) + ": face index out of range");
+                corners.push_back(r);
             }
-            if (f.idx.size() < 3) return Status::error(path + ":" + std::to_string(line_no) + ": face with fewer than 3 vertices");
-            for (long i : f.idx)
-                if (i < 0) return Status::error(path + ":" + std::to_string(line_no) + ": face index out of range");
+            f.count = (uint32_t)(corners.size() - f.first);
+            if (f.count < 3) return Status::error(path + ":" + std::to_string(line_no) + ": face with fewer than 3 vertices");
+            triangles += f.count - 2;
+            if (triangles > options.max_triangles)
+                return Status::error(path + ":" + std::to_string(line_no) + ": more than " + std::to_string(options.max_triangles) + " triangles");
             faces.push_back(std::move(f));
         }
     }
+    bool has_body_group = false;
+    for (const std::string& g : groups) has_body_group |= g == "body";
     const std::string want = !options.group.empty() ? options.group : (has_body_group ? "body" : "");
     std::vector<int64_t> remap(v.size(), -1);
     out.positions.clear();
     out.triangles.clear();
     std::vector<Triangle> tris;
     for (const Face& f : faces) {
-        if (!want.empty() && f.group != want) continue;
-        for (long i : f.idx)
-            if (size_t(i) >= v.size()) return Status::error(path + ": face index " + std::to_string(i + 1) + " beyond the " + std::to_string(v.size()) + " vertices");
-        for (size_t k = 2; k < f.idx.size(); ++k) tris.push_back({uint32_t(f.idx[0]), uint32_t(f.idx[k - 1]), uint32_t(f.idx[k])});
+        if (!want.empty() && groups[f.group] != want) continue;
+        const long* idx = corners.data() + f.first;
+        for (uint32_t k = 0; k < f.count; ++k)
+            if (size_t(idx[k]) >= v.size()) return Status::error(path + ": face index " + std::to_string(idx[k] + 1) + " beyond the " + std::to_string(v.size()) + " vertices");
+        for (uint32_t k = 2; k < f.count; ++k) tris.push_back({uint32_t(idx[0]), uint32_t(idx[k - 1]), uint32_t(idx[k])});
     }
     if (tris.empty()) return Status::error(path + ": no faces" + (want.empty() ? std::string() : " in group '" + want + "'"));
     // Keep the referenced vertices in file order.

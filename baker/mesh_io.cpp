@@ -138,6 +138,18 @@ Status read_ply(const std::string& path, PlyMesh& out) {
     };
     for (const Element& e : elements) {
         const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
+        // A header that lies about its counts is refused before anything is read or reserved:
+        // every item needs at least this many bytes (binary: the scalar and list-count sizes;
+        // ASCII: one character and a separator per value), and an element without properties
+        // holds no data at all.
+        if (e.count && e.props.empty())
+            return Status::error(path + ": element '" + e.name + "' has " + std::to_string(e.count) + " items but no properties");
+        uint64_t min_item = 0;
+        for (const Property& p : e.props) min_item += binary ? type_size(p.list ? p.count_type : p.type) : 2;
+        const uint64_t left = size - pos;  // ASCII: the body bytes not yet parsed are an upper bound too
+        if (e.count > (left + 1) / min_item)
+            return Status::error(path + ": element '" + e.name + "' claims " + std::to_string(e.count) + " items, more than the " +
+                                 std::to_string(left) + " bytes left can hold");
         int ix = -1, iy = -1, iz = -1;
         for (size_t k = 0; k < e.props.size(); ++k) {
             if (e.props[k].name == "x") ix = (int)k;
@@ -145,7 +157,7 @@ Status read_ply(const std::string& path, PlyMesh& out) {
             if (e.props[k].name == "z") iz = (int)k;
         }
         if (is_vertex && (ix < 0 || iy < 0 || iz < 0)) return Status::error(path + ": vertex element lacks x, y or z");
-        if (is_vertex) out.vertices.reserve(std::min<uint64_t>(e.count, size) * 3);
+        if (is_vertex) out.vertices.reserve(e.count * 3);  // bounded by the check above: at most 6 x the file size
         for (uint64_t i = 0; i < e.count; ++i) {
             float xyz[3] = {0, 0, 0};
             for (size_t k = 0; k < e.props.size(); ++k) {

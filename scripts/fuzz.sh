@@ -1,28 +1,57 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer harnesses with clang and runs each for SECONDS (default 60) on a seed
-# corpus made from the project's own golden and test files. Findings land in build-fuzz/findings.
+# Builds the libFuzzer harnesses with clang (every library instrumented: libFuzzer coverage,
+# ASan + UBSan) and runs each for SECONDS (default 60) on a seed corpus made from the project's
+# own golden and test files (tests/data, tests/fuzz/seeds), with a dictionary where one helps.
+# Findings land in build-fuzz/findings. Usage: scripts/fuzz.sh [SECONDS] [HARNESS...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-60}
+shift || true
+ALL=(fuzz_pnb fuzz_pnc fuzz_pnml fuzz_clip_csv fuzz_corpus fuzz_ply fuzz_obj fuzz_gltf)
+HARNESSES=("${ALL[@]}"); [ $# -eq 0 ] || HARNESSES=("$@")
 bash scripts/install-deps.sh
+# The baker is on (the mesh, corpus and glTF readers live there); the tool, tests, benches,
+# samples and Vulkan are off, and only the harnesses are built.
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-  -DPNEUMA_BUILD_FUZZ=ON -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_TESTS=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
-cmake --build build-fuzz -j"${JOBS:-2}"
-mkdir -p build-fuzz/findings
-run() {  # name seed-dir
-  local name=$1 seeds=$2
-  mkdir -p "build-fuzz/corpus/$name"
-  cp -n "$seeds"/* "build-fuzz/corpus/$name/" 2>/dev/null || true
-  echo "== $name for ${SECONDS_EACH}s"
-  "build-fuzz/tests/fuzz/$name" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout=10 \
-    -artifact_prefix="build-fuzz/findings/$name-" -print_final_stats=1 "build-fuzz/corpus/$name" 2>&1 |
-    grep -E "stat::number_of_executed_units|stat::peak_rss_mb|ERROR|SUMMARY|crash|Done" || true
+  -DPNEUMA_BUILD_FUZZ=ON -DPNEUMA_BUILD_BAKER=ON -DPNEUMA_BUILD_TESTS=OFF -DPNEUMA_BUILD_BENCH=OFF \
+  -DPNEUMA_BUILD_SAMPLES=OFF -DPNEUMA_BUILD_VULKAN=OFF >/dev/null
+cmake --build build-fuzz -j"${JOBS:-2}" --target "${HARNESSES[@]}"
+mkdir -p build-fuzz/findings build-fuzz/logs
+S=tests/fuzz/seeds
+seeds() {  # harness -> seed files
+  case $1 in
+    fuzz_pnb) echo tests/data/*.pnb ;;
+    fuzz_pnc) echo tests/data/*.pnc ;;
+    fuzz_pnml) echo tests/data/*.pnml ;;
+    fuzz_clip_csv) echo $S/clip_csv/* ;;
+    fuzz_corpus) echo $S/corpus/* ;;
+    fuzz_ply) echo $S/ply/* ;;
+    fuzz_obj) echo $S/obj/* ;;
+    fuzz_gltf) echo $S/gltf/* ;;
+  esac
 }
-mkdir -p build-fuzz/seeds/pnb && cp tests/data/*.pnb build-fuzz/seeds/pnb/
-run fuzz_pnb build-fuzz/seeds/pnb
-mkdir -p build-fuzz/seeds/pnc && cp tests/data/*.pnc build-fuzz/seeds/pnc/
-run fuzz_pnc build-fuzz/seeds/pnc
-mkdir -p build-fuzz/seeds/pnml && cp tests/data/*.pnml build-fuzz/seeds/pnml/
-run fuzz_pnml build-fuzz/seeds/pnml
+dict() {
+  case $1 in
+    fuzz_clip_csv) echo $S/csv.dict ;;
+    fuzz_corpus) echo $S/json.dict ;;
+    fuzz_ply) echo $S/ply.dict ;;
+    fuzz_obj) echo $S/obj.dict ;;
+    fuzz_gltf) echo $S/gltf.dict ;;
+  esac
+}
+for name in "${HARNESSES[@]}"; do
+  mkdir -p "build-fuzz/corpus/$name"
+  # shellcheck disable=SC2046
+  cp -n $(seeds "$name") "build-fuzz/corpus/$name/" 2>/dev/null || true
+  d=$(dict "$name"); dopt=(); [ -n "$d" ] && dopt=(-dict="$d")
+  echo "== $name for ${SECONDS_EACH}s"
+  # Limits: 2 GiB RSS and 2 GiB per allocation (libFuzzer's default malloc limit = rss limit),
+  # 10 s per input (a hang), inputs up to 1 MiB.
+  "build-fuzz/tests/fuzz/$name" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout=10 -max_len=1048576 \
+    "${dopt[@]}" -artifact_prefix="build-fuzz/findings/$name-" -print_final_stats=1 "build-fuzz/corpus/$name" \
+    >"build-fuzz/logs/$name.log" 2>&1 || true
+  grep -E "stat::number_of_executed_units|stat::peak_rss_mb|ERROR|SUMMARY|Done" "build-fuzz/logs/$name.log" || true
+  echo "corpus_inputs: $(ls "build-fuzz/corpus/$name" | wc -l)"
+done
 if ls build-fuzz/findings/* >/dev/null 2>&1; then echo "fuzz: findings in build-fuzz/findings"; exit 1; fi
 echo "fuzz: no findings"

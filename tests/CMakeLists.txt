@@ -25,6 +25,11 @@ if(PNEUMA_BUILD_BAKER)
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
 
+  # Reader limits and fuzzer regressions (tests/fuzz, docs/reliability.md): small and fast.
+  add_executable(pneuma_input_tests main.cpp test_input_limits.cpp)
+  target_link_libraries(pneuma_input_tests PRIVATE pneuma::baker doctest::doctest)
+  doctest_discover_tests(pneuma_input_tests TEST_PREFIX "input: ")
+
   # Body template, shape space, breathing generator, corpus and renderer. One binary so the
   # (slow, ~10 s) procedural template is built once and shared by all its cases.
   find_package(nlohmann_json 3.11 CONFIG REQUIRED)

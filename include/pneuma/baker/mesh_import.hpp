@@ -26,6 +26,10 @@ struct TemplateImportOptions {
     // Unreferenced vertices are dropped, keeping the order of the rest.
     std::string group;
     bool close_holes = true;
+    // OBJ limits: inputs above these are refused with a message naming the file and line.
+    uint64_t max_file_bytes = uint64_t(2) << 30;
+    uint32_t max_vertices = 1u << 24;
+    uint32_t max_triangles = 1u << 25;
 };
 
 // Reads an OBJ (v / f lines; polygons fanned into triangles; negative indices allowed).

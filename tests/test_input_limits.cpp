@@ -1,0 +1,120 @@
+// Regression tests for what the fuzzers (tests/fuzz, docs/reliability.md) found in the readers,
+// and the resource limits those readers state: each hostile input is refused quickly with a
+// message naming the file and the field, without allocating for what the header claims.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "pneuma/baker/corpus.hpp"
+#include "pneuma/baker/mesh_import.hpp"
+#include "pneuma/baker/mesh_io.hpp"
+
+using namespace pneuma::baker;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TempDir {
+    fs::path path;
+    TempDir() {
+        std::string t = (fs::temp_directory_path() / "pneuma-limits-XXXXXX").string();
+        REQUIRE(::mkdtemp(t.data()));
+        path = t;
+    }
+    ~TempDir() {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+    }
+    std::string write(const std::string& name, const std::string& bytes) const {
+        const std::string p = (path / name).string();
+        std::ofstream(p, std::ios::binary) << bytes;
+        return p;
+    }
+};
+
+const char kTetraBody[] = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+const char kHeaderTail[] =
+    "property float x\nproperty float y\nproperty float z\n"
+    "element face 4\nproperty list uchar int vertex_indices\nend_header\n";
+
+}  // namespace
+
+TEST_CASE("PLY: a header lying about its vertex count is refused before anything is reserved") {
+    TempDir d;
+    PlyMesh m;
+    for (const char* format : {"ascii", "binary_little_endian"}) {
+        const std::string p = d.write("lie.ply", std::string("ply\nformat ") + format + " 1.0\nelement vertex 268435456\n" + kHeaderTail + kTetraBody);
+        const Status s = read_ply(p, m);
+        REQUIRE_FALSE(s);
+        CHECK(s.message().find("lie.ply") != std::string::npos);
+        CHECK(s.message().find("element 'vertex' claims 268435456 items") != std::string::npos);
+    }
+    // The honest file reads.
+    REQUIRE(read_ply(d.write("ok.ply", std::string("ply\nformat ascii 1.0\nelement vertex 4\n") + kHeaderTail + kTetraBody), m));
+    CHECK(m.vertices.size() == 12);
+    CHECK(m.triangles.size() == 12);
+}
+
+TEST_CASE("PLY: elements without properties cannot make the reader spin") {
+    // Before the fix: 2^28 empty iterations per such element, a hang with many of them.
+    TempDir d;
+    std::string h = "ply\nformat binary_little_endian 1.0\n";
+    for (int i = 0; i < 1000; ++i) h += "element junk" + std::to_string(i) + " 268435456\n";
+    PlyMesh m;
+    const Status s = read_ply(d.write("empty.ply", h + "end_header\n"), m);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find("element 'junk0' has 268435456 items but no properties") != std::string::npos);
+}
+
+TEST_CASE("OBJ template reader: limits on vertices, triangles and file size name the line") {
+    TempDir d;
+    const std::string p = d.write("t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3 4 5\n");
+    TriMesh m;
+    TemplateImportOptions o;
+    REQUIRE(read_obj_mesh(p, o, m));
+    CHECK(m.triangles.size() == 3);
+    o.max_vertices = 4;
+    Status s = read_obj_mesh(p, o, m);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find("t.obj:5: more than 4 vertices") != std::string::npos);
+    o = {};
+    o.max_triangles = 2;
+    s = read_obj_mesh(p, o, m);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find("t.obj:6: more than 2 triangles") != std::string::npos);
+    o = {};
+    o.max_file_bytes = 16;
+    s = read_obj_mesh(p, o, m);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find("above the limit of 16") != std::string::npos);
+    s = read_obj_mesh(d.write("nan.obj", "v 0 0 nan\n"), {}, m);
+    CHECK_FALSE(s);
+}
+
+TEST_CASE("OBJ template reader: a long group name is stored once, not once per face") {
+    // Before the fix every face copied its group name: a 256 KiB name and 64 Ki faces (a 0.8 MB
+    // file) asked for 16 GiB. Now faces hold an index; the group selection still works.
+    TempDir d;
+    std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\ng " + std::string(256 * 1024, 'x') + "\n";
+    for (int i = 0; i < 65536; ++i) obj += "f 1 2 3\n";
+    obj += "g body\nf 1 3 2\nf 1 2 4\ng other\nf 2 3 4\n";
+    TriMesh m;
+    REQUIRE(read_obj_mesh(d.write("g.obj", obj), {}, m));
+    CHECK(m.triangles.size() == 2);  // only group "body"
+    CHECK(m.positions.size() == 4);
+}
+
+TEST_CASE("corpus manifest: an anchor index above 2^32 is refused, not truncated") {
+    TempDir d;
+    d.write("template.ply", std::string("ply\nformat ascii 1.0\nelement vertex 4\n") + kHeaderTail + kTetraBody);
+    d.write("manifest.json",
+            R"({"template":"template.ply","parts":{"names":["torso"],"triangle_labels":[0,0,0,0]},)"
+            R"("regions":[1,2,0,0],"anchor":[4294967296],"scans":[]})");
+    std::unique_ptr<ScanSource> src;
+    const Status s = open_corpus(d.path.string(), src);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find("'anchor' must hold vertex indices") != std::string::npos);
+}
