@@ -389,7 +389,7 @@ std::string BakeReport::json() const {
                      {"fit_rms_mm", fit_rms_mm}};
     j["calibration"] = {{"scale_min", calibration_scale_min}, {"scale_max", calibration_scale_max}, {"correction", calibration_correction}};
     j["notes"] = notes;
-    return j.dump(2) + "\n";
+    return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 std::string BakeReport::text() const {
@@ -1042,7 +1042,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                         {"calibrated", o.calibrate}, {"sparsity_tolerance_m", o.sparsity_tolerance_m},
                         {"quantization_tolerance_m", o.quantization_tolerance_m}};
         meta["vertex_order"] = "flattened character order (docs/characters.md)";
-        raw.metadata_json = meta.dump();
+        raw.metadata_json = meta.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     }
     if (cancelled(0.9f, "write")) return Status::error(at + "cancelled");
 

@@ -144,7 +144,7 @@ Status build_clip(const ImportedRecording& rec, const std::string& source_name, 
     m["loop_mismatch_l"] = rec.loop_mismatch_l;
     m["tolerance_l"] = options.tolerance_l;
     if (out.has_share) m["share_tolerance"] = options.share_tolerance;
-    out.metadata_json = m.dump();
+    out.metadata_json = m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     return {};
 }
 
@@ -242,7 +242,7 @@ Status bake_breath(const BreathBakeOptions& o, RawClip& out) {
                    {"phrases", p.phrase_count},
                    {"rest_level_l", p.rest_level_l}};
     m["tolerance_l"] = o.fit.tolerance_l;
-    out.metadata_json = m.dump();
+    out.metadata_json = m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     return {};
 }
 
@@ -320,7 +320,7 @@ std::string describe_clip_json(const pn_clip& c) {
                    {"sigh", counts[PN_EVENT_SIGH]},
                    {"list", list}};
     if (i.event_count > 200) j["events"]["list_truncated_after"] = 200;
-    return j.dump();
+    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace pneuma::baker

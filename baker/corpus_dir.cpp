@@ -114,7 +114,7 @@ Status write_corpus_manifest(const std::string& dir, const TemplateMesh& m, cons
     nlohmann::json list = nlohmann::json::array();
     for (const CorpusEntry& e : scans) list.push_back({{"file", e.file}, {"subject", e.subject}, {"sex", e.sex == Sex::male ? "male" : "female"}, {"trial", e.trial}});
     j["scans"] = list;
-    return write_file_atomic(dir + "/manifest.json", j.dump(1));
+    return write_file_atomic(dir + "/manifest.json", j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
 }  // namespace pneuma::baker

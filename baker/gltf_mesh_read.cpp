@@ -2,6 +2,7 @@
 // triangle indices of every primitive in the default scene, node transforms applied, and
 // vertices at identical positions welded (exporters split vertices at UV and normal seams,
 // which would open the surface).
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -118,9 +119,15 @@ Status read_gltf_mesh(const std::string& path, TriMesh& out) {
             doc = json::parse(d, d + n);
         }
         const std::string dir = path.find_last_of('/') == std::string::npos ? "" : path.substr(0, path.find_last_of('/') + 1);
+        // Buffers: only buffer 0 of a GLB may be the BIN chunk (glTF 2.0, 4.4.3.2), and all
+        // buffers together are at most 2 GiB (a file naming one external file many times would
+        // otherwise load it many times).
+        uint64_t buffer_bytes = 0;
         for (const json& b : doc.value("buffers", json::array())) {
             std::vector<uint8_t> bytes;
             if (!b.contains("uri")) {
+                if (!buffers.empty() || glb_bin.empty())
+                    return Status::error(path + ": buffers[" + std::to_string(buffers.size()) + "] has no uri (only buffer 0 of a GLB may use the BIN chunk)");
                 bytes = glb_bin;
             } else {
                 const std::string uri = b["uri"];
@@ -133,6 +140,8 @@ Status read_gltf_mesh(const std::string& path, TriMesh& out) {
                     bytes.assign(ext.data(), ext.data() + ext.size());
                 }
             }
+            buffer_bytes += bytes.size();
+            if (buffer_bytes > (uint64_t(1) << 31)) return Status::error(path + ": buffers add up to more than 2 GiB");
             buffers.push_back(std::move(bytes));
         }
         const json& views = doc.value("bufferViews", json::array());
@@ -153,10 +162,21 @@ Status read_gltf_mesh(const std::string& path, TriMesh& out) {
             const size_t buf = view.at("buffer");
             if (buf >= buffers.size()) return Status::error(path + ": bufferView names buffer " + std::to_string(buf) + ", which is missing");
             if (count > buffers[buf].size()) return Status::error(path + ": accessor " + std::to_string(a) + " count exceeds its buffer");
-            const size_t offset = view.value("byteOffset", size_t(0)) + acc.value("byteOffset", size_t(0));
+            // Every sum and product below is checked against the buffer's size first (JSON numbers
+            // reach 2^64: unchecked, offset + count * stride wraps around and reads out of bounds).
+            const size_t buf_size = buffers[buf].size();
+            const size_t view_offset = view.value("byteOffset", size_t(0)), view_length = view.at("byteLength").get<size_t>();
+            const size_t acc_offset = acc.value("byteOffset", size_t(0));
             const size_t stride = view.value("byteStride", size_t(comps * csize));
-            const size_t view_end = view.value("byteOffset", size_t(0)) + view.at("byteLength").get<size_t>();
-            if (count > 0 && (offset + (count - 1) * stride + comps * csize > view_end || view_end > buffers[buf].size()))
+            if (view_offset > buf_size || view_length > buf_size - view_offset)
+                return Status::error(path + ": bufferView of accessor " + std::to_string(a) + ": byteOffset + byteLength past its buffer");
+            if (stride < size_t(comps * csize) || stride > 252)
+                return Status::error(path + ": bufferView of accessor " + std::to_string(a) + ": byteStride " + std::to_string(stride) +
+                                     " (element size " + std::to_string(comps * csize) + " .. 252)");
+            const size_t view_end = view_offset + view_length;
+            const size_t offset = view_offset + std::min(acc_offset, view_length);
+            if (acc_offset > view_length ||
+                (count > 0 && (count - 1 > (view_end - offset) / stride || offset + (count - 1) * stride + comps * csize > view_end)))
                 return Status::error(path + ": accessor " + std::to_string(a) + " reads past its buffer");
             vals.resize(count * comps);
             const uint8_t* base = buffers[buf].data() + offset;

@@ -109,7 +109,7 @@ Status describe_asset(std::span<const uint8_t> bytes, const std::string& name, s
     } else {
         return Status::error(name + ": not a Pneuma asset (magic '" + fourcc(magic) + "'; expected PNBK, PNML or PNCL)");
     }
-    json = j.dump(2);
+    json = j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
     return {};
 }
 

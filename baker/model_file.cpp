@@ -379,7 +379,7 @@ std::string describe_model_json(const LearnedModel& m) {
     j["pose_components"] = pose;
     nlohmann::json meta = nlohmann::json::parse(m.metadata_json, nullptr, false);
     j["training_statistics"] = meta.is_discarded() ? nlohmann::json(m.metadata_json) : meta;
-    return j.dump(2);
+    return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace pneuma::baker

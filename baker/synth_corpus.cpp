@@ -415,7 +415,7 @@ Status write_synthetic_corpus(const RiggedBody& tmpl, const SynthOptions& o, con
     gt["seed"] = o.seed;
     gt["subjects"] = gt_subj;
     gt["scans"] = gt_scans;
-    const std::string mtext = manifest.dump(1), gtext = gt.dump(1);
+    const std::string mtext = manifest.dump(1, ' ', false, nlohmann::json::error_handler_t::replace), gtext = gt.dump(1, ' ', false, nlohmann::json::error_handler_t::replace);
     total_bytes += mtext.size() + gtext.size();
     if (Status s = write_file_atomic(tmp + "/ground_truth.json", gtext); !s) return fail(s);
     if (Status s = write_file_atomic(tmp + "/manifest.json", mtext); !s) return fail(s);

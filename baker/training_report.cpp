@@ -90,7 +90,7 @@ std::string fmt(const char* f, double a) {
 
 }  // namespace
 
-std::string training_metadata_json(const LearnReport& report, const LearnOptions& options) { return stats_json(report, &options).dump(); }
+std::string training_metadata_json(const LearnReport& report, const LearnOptions& options) { return stats_json(report, &options).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
 
 std::string training_summary(const LearnReport& r, const LearnedModel& m) {
     std::string o;
@@ -150,7 +150,7 @@ Status write_training_report(const LearnReport& r, const LearnedModel& m, const 
     nlohmann::json rows = nlohmann::json::array();
     for (const ScanRow& s : r.scan_rows) rows.push_back({{"trial", s.trial}, {"v", s.v}, {"b", s.b}, {"p", s.p}});
     j["scans"] = rows;
-    if (Status s = write_file_atomic(dir + "/report.json", j.dump(1)); !s) return s;
+    if (Status s = write_file_atomic(dir + "/report.json", j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace)); !s) return s;
     if (Status s = write_file_atomic(dir + "/summary.txt", training_summary(r, m)); !s) return s;
 
     // Figure 10: b_1 against v for single trials, with their eq. 7 lines.

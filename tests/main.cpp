@@ -53,7 +53,13 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { operat
 
 // malloc-family hooks (glibc): the runtime must not reach these either. Only in builds
 // without sanitizers, which interpose the same symbols themselves.
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && defined(__GLIBC__)
+// (GCC says so with __SANITIZE_*__, clang 14 only through __has_feature.)
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define PNEUMA_TEST_SANITIZED 1
+#endif
+#endif
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && !defined(PNEUMA_TEST_SANITIZED) && defined(__GLIBC__)
 extern "C" {
 extern void* __libc_malloc(std::size_t);
 extern void* __libc_calloc(std::size_t, std::size_t);

@@ -3,11 +3,13 @@
 // message naming the file and the field, without allocating for what the header claims.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
 
+#include "pneuma/baker/clip.hpp"
 #include "pneuma/baker/corpus.hpp"
 #include "pneuma/baker/mesh_import.hpp"
 #include "pneuma/baker/mesh_io.hpp"
@@ -117,4 +119,48 @@ TEST_CASE("corpus manifest: an anchor index above 2^32 is refused, not truncated
     const Status s = open_corpus(d.path.string(), src);
     REQUIRE_FALSE(s);
     CHECK(s.message().find("'anchor' must hold vertex indices") != std::string::npos);
+}
+
+TEST_CASE("glTF template reader: a byteStride that wraps offset + count * stride is refused") {
+    // Before the fix: 4 * 2^62 wrapped to 0, the bounds check passed and the reader walked 2^62
+    // bytes past the buffer.
+    TempDir d;
+    const std::string buffer = std::string(R"({"byteLength":60,"uri":"data:application/octet-stream;base64,)") + std::string(80, 'A') + "\"}";
+    auto gltf = [&](const std::string& stride, const std::string& extra_buffers) {
+        return std::string(R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)") +
+               R"("meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],)" +
+               R"("accessors":[{"bufferView":0,"componentType":5126,"count":5,"type":"VEC3"}],)" +
+               R"("bufferViews":[{"buffer":0,"byteLength":60)" + stride + "}],\"buffers\":[" + buffer + extra_buffers + "]}";
+    };
+    TriMesh m;
+    Status s = read_gltf_mesh(d.write("wrap.gltf", gltf(",\"byteStride\":4611686018427387904", "")), m);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find("wrap.gltf: bufferView of accessor 0: byteStride 4611686018427387904") != std::string::npos);
+    // A second buffer without a uri outside a GLB (before: a copy of the BIN chunk per buffer).
+    s = read_gltf_mesh(d.write("nouri.gltf", gltf("", ",{\"byteLength\":0}")), m);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find("buffers[1] has no uri") != std::string::npos);
+}
+
+TEST_CASE("clip import: a header that is not UTF-8 still makes a clip (found by fuzz_clip_csv)") {
+    // Before the fix the column names went into the clip's metadata JSON as they were, and
+    // nlohmann::json::dump threw type_error 316 (invalid UTF-8): std::terminate in pneuma-bake.
+    // Now invalid bytes become U+FFFD in the metadata.
+    std::string csv = "ti\xff\xffme_ms;volume_\xb5l\n";
+    for (int i = 0; i < 400; ++i) csv += std::to_string(i * 40) + ";" + std::to_string(250.0 + 250.0 * std::sin(i * 40 * 6.283185307 / 4000.0)) + "\n";
+    ImportedRecording rec;
+    ClipImportOptions o;
+    o.time_column = "1";
+    o.signal_column = "2";
+    o.kind = SignalKind::volume;
+    o.unit = SignalUnit::millilitres;
+    o.time_scale = 0.001f;
+    const Status si = import_recording(csv, "latin1.csv", o, rec);
+    REQUIRE_MESSAGE(si, si.message());
+    RawClip clip;
+    const Status sb = build_clip(rec, "latin1.csv", ClipFitOptions{}, clip);
+    REQUIRE_MESSAGE(sb, sb.message());
+    CHECK(clip.metadata_json.find("\xef\xbf\xbd") != std::string::npos);  // U+FFFD
+    std::vector<uint8_t> bytes;
+    CHECK(write_clip(clip, bytes));
 }
