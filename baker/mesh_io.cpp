@@ -144,6 +144,7 @@ Status read_ply(const std::string& path, PlyMesh& out) {
         // holds no data at all.
         if (e.count && e.props.empty())
             return Status::error(path + ": element '" + e.name + "' has " + std::to_string(e.count) + " items but no properties");
+        if (e.props.empty()) continue;  // count 0
         uint64_t min_item = 0;
         for (const Property& p : e.props) min_item += binary ? type_size(p.list ? p.count_type : p.type) : 2;
         const uint64_t left = size - pos;  // ASCII: the body bytes not yet parsed are an upper bound too

@@ -164,3 +164,15 @@ TEST_CASE("clip import: a header that is not UTF-8 still makes a clip (found by 
     std::vector<uint8_t> bytes;
     CHECK(write_clip(clip, bytes));
 }
+
+TEST_CASE("PLY: an empty element without properties is accepted (found by fuzz_ply)") {
+    // The first version of the count check above divided by the minimum item size, 0 here.
+    TempDir d;
+    PlyMesh m;
+    const Status s = read_ply(d.write("e.ply", std::string("ply\nformat ascii 1.0\nelement vertex 4\n") +
+                                                   "property float x\nproperty float y\nproperty float z\nelement junk 0\n" +
+                                                   "element face 4\nproperty list uchar int vertex_indices\nend_header\n" + kTetraBody),
+                              m);
+    REQUIRE_MESSAGE(s, s.message());
+    CHECK(m.triangles.size() == 12);
+}
