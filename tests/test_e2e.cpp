@@ -91,22 +91,27 @@ Semantics measure_asset(const std::vector<uint8_t>& pnb, const std::vector<float
     return r;
 }
 
+// A model learned from a small synthetic corpus (6 subjects, 4 scans per trial) written to `dir`.
+void learn_small_model(const std::string& dir, uint64_t seed, LearnedModel& model, LearnReport* report) {
+    SynthOptions so;
+    so.subjects = 6;
+    so.scans_per_trial = 4;
+    so.seed = seed;
+    REQUIRE(write_synthetic_corpus(default_template(), so, dir).ok());
+    std::unique_ptr<ScanSource> src;
+    REQUIRE(open_corpus(dir, src).ok());
+    const Status ls = learn_model(*src, LearnOptions{}, Progress{}, model, report);
+    REQUIRE_MESSAGE(ls.ok(), ls.message());
+}
+
 }  // namespace
 
 TEST_CASE("end to end: synth -> learn -> bake onto shape-space bodies -> runtime keeps volume, chest share and still extremities") {
     const RiggedBody& tmpl = default_template();
     const std::string dir = temp_dir("corpus");
-    SynthOptions so;
-    so.subjects = 6;
-    so.scans_per_trial = 4;
-    so.seed = 1;
-    REQUIRE(write_synthetic_corpus(tmpl, so, dir).ok());
-    std::unique_ptr<ScanSource> src;
-    REQUIRE(open_corpus(dir, src).ok());
     LearnedModel model;
     LearnReport lrep;
-    const Status ls = learn_model(*src, LearnOptions{}, Progress{}, model, &lrep);
-    REQUIRE_MESSAGE(ls.ok(), ls.message());
+    learn_small_model(dir, 1, model, &lrep);
     // A 6-subject corpus is reported as a weak model, in plain words.
     CHECK_FALSE(lrep.weaknesses.empty());
     CHECK(lrep.signal_components >= 1);
@@ -202,17 +207,9 @@ TEST_CASE("pneuma-bake demo writes the assets, the GLB with its animation and th
 // from v = 0 at the same s: runtime(s, v) - runtime(s, 0) against
 // Poisson(I + sum_m w_m(s, v) G_m) - Poisson(I + sum_m w_m(s, 0) G_m).
 TEST_CASE("end to end: runtime output of a learned bake equals the BreathSCAPE Poisson solve within 0.1 mm") {
-    const RiggedBody& tmpl = default_template();
     const std::string dir = temp_dir("fidelity");
-    SynthOptions so;
-    so.subjects = 6;
-    so.scans_per_trial = 4;
-    so.seed = 2;
-    REQUIRE(write_synthetic_corpus(tmpl, so, dir).ok());
-    std::unique_ptr<ScanSource> src;
-    REQUIRE(open_corpus(dir, src).ok());
     LearnedModel model;
-    REQUIRE(learn_model(*src, LearnOptions{}, Progress{}, model, nullptr).ok());
+    learn_small_model(dir, 2, model, nullptr);
     BreathingModelView view;
     REQUIRE(model_view_from_learned(model, "fidelity.pnml", view).ok());
 
