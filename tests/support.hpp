@@ -1,8 +1,10 @@
 // Shared helpers for the tests: building assets in memory and a double-precision reference.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <random>
 #include <vector>
 
 #include "pneuma/baker/baked_writer.hpp"
@@ -20,6 +22,45 @@ struct Asset {
     pn_baked baked{};
     pneuma::baker::BakeWriteStats stats;
 };
+
+// A raw asset with exactly `affected` random moving vertices out of `vertices`, random bases
+// (every chosen vertex above the sparsity tolerance), optional normal bases, a random
+// linear-in-v table; rest positions 0.5 m, or random in 0.5..1.3 m with random_rest.
+inline bool make_random_asset(Asset& a, uint32_t vertices, uint32_t affected, uint32_t bases, uint32_t storage, uint32_t seed,
+                         bool normals = true, bool random_rest = false) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-0.01f, 0.01f);
+    pneuma::baker::RawBaked& r = a.raw;
+    r = {};
+    r.vertex_count = vertices;
+    std::vector<uint32_t> idx(vertices);
+    for (uint32_t i = 0; i < vertices; ++i) idx[i] = i;
+    std::shuffle(idx.begin(), idx.end(), rng);
+    idx.resize(affected);
+    r.bases.assign(bases, std::vector<float>(size_t(vertices) * 3, 0.f));
+    if (normals) r.normal_bases.assign(bases, std::vector<float>(size_t(vertices) * 3, 0.f));
+    for (uint32_t m = 0; m < bases; ++m)
+        for (uint32_t v : idx)
+            for (int c = 0; c < 3; ++c) {
+                float x = u(rng);
+                if (std::fabs(x) < 1e-3f) x = 1e-3f;
+                r.bases[m][size_t(v) * 3 + c] = x;
+                if (normals) r.normal_bases[m][size_t(v) * 3 + c] = 10.f * u(rng);
+            }
+    r.s_knots = 6;
+    r.table.resize(size_t(r.s_knots) * bases * 2);
+    for (float& t : r.table) t = 50.f * u(rng);
+    pneuma::baker::BakeWriteOptions wo;
+    wo.storage = storage;
+    wo.sparsity_tolerance_m = 0.f;
+    std::vector<uint8_t> out;
+    if (!pneuma::baker::write_baked(r, wo, out, &a.stats)) return false;
+    a.bytes = pneuma::baker::AlignedBytes(out.data(), out.size());
+    a.rest.assign(size_t(vertices) * 3, 0.5f);
+    if (random_rest)
+        for (float& x : a.rest) x = 0.9f + 40.f * u(rng);
+    return pn_baked_load(a.bytes.data(), a.bytes.size(), &a.baked) == PN_OK;
+}
 
 inline bool build(Asset& a, const pneuma::baker::SyntheticAssetOptions& o, uint32_t storage = PN_STORAGE_INT16) {
     a.raw = pneuma::baker::make_synthetic_baked(o, &a.rest);

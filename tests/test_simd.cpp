@@ -14,40 +14,6 @@ using namespace pneuma_test;
 
 namespace {
 
-// A raw asset with exactly `affected` moving vertices out of `vertices`, random bases.
-bool random_asset(Asset& a, uint32_t vertices, uint32_t affected, uint32_t bases, uint32_t storage, uint32_t seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(-0.01f, 0.01f);
-    pneuma::baker::RawBaked& r = a.raw;
-    r = {};
-    r.vertex_count = vertices;
-    std::vector<uint32_t> idx(vertices);
-    for (uint32_t i = 0; i < vertices; ++i) idx[i] = i;
-    std::shuffle(idx.begin(), idx.end(), rng);
-    idx.resize(affected);
-    r.bases.assign(bases, std::vector<float>(size_t(vertices) * 3, 0.f));
-    r.normal_bases.assign(bases, std::vector<float>(size_t(vertices) * 3, 0.f));
-    for (uint32_t m = 0; m < bases; ++m)
-        for (uint32_t v : idx)
-            for (int c = 0; c < 3; ++c) {
-                float x = u(rng);
-                if (std::fabs(x) < 1e-3f) x = 1e-3f;
-                r.bases[m][size_t(v) * 3 + c] = x;
-                r.normal_bases[m][size_t(v) * 3 + c] = 10.f * u(rng);
-            }
-    r.s_knots = 6;
-    r.table.resize(size_t(r.s_knots) * bases * 2);
-    for (float& t : r.table) t = 50.f * u(rng);
-    pneuma::baker::BakeWriteOptions wo;
-    wo.storage = storage;
-    wo.sparsity_tolerance_m = 0.f;
-    std::vector<uint8_t> out;
-    if (!pneuma::baker::write_baked(r, wo, out, &a.stats)) return false;
-    a.bytes = pneuma::baker::AlignedBytes(out.data(), out.size());
-    a.rest.assign(size_t(vertices) * 3, 0.5f);
-    return pn_baked_load(a.bytes.data(), a.bytes.size(), &a.baked) == PN_OK;
-}
-
 double tol(const Asset& a, const float* w, uint32_t k) {
     double s = 0;
     for (uint32_t i = 0; i < k; ++i) s += std::fabs(w[i]) * std::max(a.baked.basis_info[i].max_abs_m, 0.1f);
@@ -83,7 +49,7 @@ TEST_CASE("SIMD equals scalar: edge counts, unaligned buffers, batch, LOD, norma
     for (uint32_t storage : {PN_STORAGE_INT16, PN_STORAGE_FLOAT32})
         for (uint32_t affected : {0u, 1u, 3u, 15u, 16u, 17u, 31u, 32u, 33u, 63u, 64u, 65u, 129u, 1000u}) {
             Asset a;
-            REQUIRE(random_asset(a, 1200, affected, 7, storage, affected * 31 + storage));
+            REQUIRE(make_random_asset(a, 1200, affected, 7, storage, affected * 31 + storage));
             const uint32_t M = 7, N = 1200, A = affected;
             CHECK(pn_baked_affected_count(&a.baked) == A);
             for (float s : {-0.5f, 0.f, 0.33f, 1.f, 2.f})

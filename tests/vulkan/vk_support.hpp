@@ -119,40 +119,10 @@ struct Gpu {
 };
 
 // An asset of `vertices` vertices with exactly `affected` random ones moving, random bases,
-// normal bases and a random linear-in-v table.
+// normal bases, a random linear-in-v table and random rest positions (0.5..1.3 m).
 inline bool random_asset(Asset& a, uint32_t vertices, uint32_t affected, uint32_t bases, uint32_t storage, uint32_t seed,
                          bool normals = true) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(-0.01f, 0.01f);
-    pneuma::baker::RawBaked& r = a.raw;
-    r = {};
-    r.vertex_count = vertices;
-    std::vector<uint32_t> idx(vertices);
-    for (uint32_t i = 0; i < vertices; ++i) idx[i] = i;
-    std::shuffle(idx.begin(), idx.end(), rng);
-    idx.resize(affected);
-    r.bases.assign(bases, std::vector<float>(size_t(vertices) * 3, 0.f));
-    if (normals) r.normal_bases.assign(bases, std::vector<float>(size_t(vertices) * 3, 0.f));
-    for (uint32_t m = 0; m < bases; ++m)
-        for (uint32_t v : idx)
-            for (int c = 0; c < 3; ++c) {
-                float x = u(rng);
-                if (std::fabs(x) < 1e-3f) x = 1e-3f;  // keep every chosen vertex above the sparsity tolerance
-                r.bases[m][size_t(v) * 3 + c] = x;
-                if (normals) r.normal_bases[m][size_t(v) * 3 + c] = 10.f * u(rng);
-            }
-    r.s_knots = 6;
-    r.table.resize(size_t(r.s_knots) * bases * 2);
-    for (float& t : r.table) t = 50.f * u(rng);
-    pneuma::baker::BakeWriteOptions wo;
-    wo.storage = storage;
-    wo.sparsity_tolerance_m = 0.f;
-    std::vector<uint8_t> out;
-    if (!pneuma::baker::write_baked(r, wo, out, &a.stats)) return false;
-    a.bytes = pneuma::baker::AlignedBytes(out.data(), out.size());
-    a.rest.resize(size_t(vertices) * 3);
-    for (float& x : a.rest) x = 0.9f + 40.f * u(rng);  // positions around 0.5..1.3 m
-    return pn_baked_load(a.bytes.data(), a.bytes.size(), &a.baked) == PN_OK;
+    return pneuma_test::make_random_asset(a, vertices, affected, bases, storage, seed, normals, /*random_rest=*/true);
 }
 
 // One evaluation, described once and run on both paths with the same buffer layout.
