@@ -43,3 +43,19 @@ add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp too
   tool/cmd_preview.cpp tool/cmd_bake.cpp tool/cmd_demo.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The default learned model that ships with pneuma-bake (17.7 MB, too big to commit): learned at
+# build time by the project's own pipeline (scripts/default-model.sh: synth 6 subjects, seed 1,
+# then learn) into build/share/pneuma/, installed into share/pneuma/. `pneuma-bake demo` finds it
+# there (beside its bin/ folder). Regenerated whenever pneuma-bake is relinked (about 30 s).
+option(PNEUMA_BUILD_DEFAULT_MODEL "Learn the default model at build time (pneuma-bake demo uses it)" ON)
+if(PNEUMA_BUILD_DEFAULT_MODEL)
+  set(PNEUMA_DEFAULT_MODEL_DIR ${CMAKE_BINARY_DIR}/share/pneuma)
+  add_custom_command(OUTPUT ${PNEUMA_DEFAULT_MODEL_DIR}/default_model.pnml
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/default-model.sh $<TARGET_FILE:pneuma-bake> ${PNEUMA_DEFAULT_MODEL_DIR}
+    DEPENDS pneuma-bake ${PROJECT_SOURCE_DIR}/scripts/default-model.sh
+    COMMENT "Learning the default model (synth 6 subjects + learn, about 30 s)" VERBATIM)
+  add_custom_target(pneuma_default_model ALL DEPENDS ${PNEUMA_DEFAULT_MODEL_DIR}/default_model.pnml)
+  install(FILES ${PNEUMA_DEFAULT_MODEL_DIR}/default_model.pnml DESTINATION ${CMAKE_INSTALL_DATADIR}/pneuma)
+  install(DIRECTORY ${PNEUMA_DEFAULT_MODEL_DIR}/default_model_report DESTINATION ${CMAKE_INSTALL_DATADIR}/pneuma)
+endif()

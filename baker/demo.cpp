@@ -23,6 +23,8 @@
 #include "pneuma/pneuma.h"
 #include "svg.hpp"
 
+#include <nlohmann/json.hpp>
+
 namespace pneuma::baker {
 namespace {
 
@@ -51,6 +53,56 @@ struct Body {
     ShapeParams params;
 };
 
+// Figure 12 for one baked character: the calibrated w_i(s, v) that its .pnb holds (read back
+// through the runtime, pn_weights, exactly what an engine evaluates), for the first four
+// written bases (importance order), solid; dashed, the learned model's own direction for the
+// same component, w_m(s, v) - w_m(s, 0), which the calibration scales (docs/characters.md).
+Status write_character_weights_svg(const std::string& path, const std::string& label, const std::vector<uint8_t>& pnb,
+                                   const std::vector<uint32_t>& basis_order, const LearnedModel& model) {
+    AlignedBytes img(pnb.data(), pnb.size());
+    pn_baked b;
+    if (pn_result r = pn_baked_load(img.data(), img.size(), &b); r != PN_OK)
+        return Status::error("demo: " + path + ": the baked asset does not load: " + pn_result_message(r));
+    const uint32_t M = pn_baked_basis_count(&b);
+    float s_lo = 0, s_hi = 1, v_lo = 0, v_hi = 1;
+    pn_baked_ranges(&b, &s_lo, &s_hi, &v_lo, &v_hi);
+    std::vector<float> w(M);
+    std::vector<double> wm(model.basis_count), wm0(model.basis_count);
+    std::vector<svg::Panel> panels;
+    for (uint32_t i = 0; i < std::min<uint32_t>(4, M); ++i) {
+        const uint32_t m = i < basis_order.size() ? basis_order[i] : i;
+        char title[64], ylabel[16];
+        std::snprintf(title, sizeof title, "basis %u (model component %u)", i + 1, m + 1);
+        std::snprintf(ylabel, sizeof ylabel, "w%u", i + 1);
+        svg::Panel p(title, "volume change v (L)", ylabel);
+        for (int q = 0; q <= 4; ++q) {
+            const double s = s_lo + (s_hi - s_lo) * q / 4.0;
+            std::vector<double> x, y, ym;
+            for (int j = 0; j <= 24; ++j) {
+                const double v = v_lo + (v_hi - v_lo) * j / 24.0;
+                pn_weights(&b, (float)s, (float)v, w.data(), M);
+                x.push_back(v);
+                y.push_back(w[i]);
+                if (m < model.basis_count) {
+                    model_weights(model, s, v, wm.data());
+                    model_weights(model, s, 0.0, wm0.data());
+                    ym.push_back(wm[m] - wm0[m]);
+                }
+            }
+            p.line(x, y, svg::type_color(s), 2);
+            if (ym.size() == x.size()) p.line(x, ym, svg::type_color(s), 1, true);
+            if (i == 0) {
+                char t[48];
+                std::snprintf(t, sizeof t, "s = %.2f", s);
+                p.legend(t, svg::type_color(s));
+            }
+        }
+        panels.push_back(std::move(p));
+    }
+    return write_file_atomic(path, svg::document(label + ": calibrated w(s, v) in its .pnb (solid), the model's w(s, v) - w(s, 0) (dashed)",
+                                                 panels, 2, 440, 280));
+}
+
 }  // namespace
 
 Status run_demo(const DemoOptions& o, const std::function<void(const std::string&)>& say, const Progress& progress,
@@ -69,42 +121,73 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
     const std::string dir = o.out;
     auto wrote = [&](const std::string& rel) { out.written.push_back(rel); };
 
-    // 1. The default template and the synthetic corpus.
+    // 1. The default template (the bodies are shaped from it) and the model: the given one
+    // (the default model that ships with pneuma-bake), or one learned here from a synthetic corpus.
     tell("building the default body template (cached with PNEUMA_TEMPLATE_CACHE)");
     progress.report(0.f, "template");
     const RiggedBody& tmpl = default_template();
-    const std::string corpus = dir + "/corpus";
-    fs::remove_all(corpus, ec);
-    SynthOptions so;
-    so.subjects = o.subjects;
-    so.scans_per_trial = o.scans_per_trial;
-    so.seed = o.seed;
-    Stage st_synth{&progress, 0.05f, 0.15f, "synth"};
-    so.progress = st_synth.progress();
-    tell("synthesising a corpus of " + std::to_string(o.subjects) + " subjects");
-    SynthSummary ss;
-    if (Status s = write_synthetic_corpus(tmpl, so, corpus, &ss); !s) return s;
-    tell("  " + std::to_string(ss.scans) + " scans in corpus/");
-    wrote("corpus/");
-
-    // 2. Learn.
-    tell("learning the breathing model (the paper's sections 4-6)");
-    std::unique_ptr<ScanSource> src;
-    if (Status s = open_corpus(corpus, src); !s) return s;
     LearnedModel model;
-    LearnReport lrep;
-    Stage st_learn{&progress, 0.15f, 0.55f, "learn"};
-    if (Status s = learn_model(*src, LearnOptions{}, st_learn.progress(), model, &lrep); !s) return s;
     std::vector<uint8_t> bytes;
-    if (Status s = write_model(model, bytes); !s) return s;
-    if (Status s = write_file_atomic(dir + "/model.pnml", std::span<const uint8_t>(bytes.data(), bytes.size())); !s) return s;
-    wrote("model.pnml");
-    if (Status s = write_training_report(lrep, model, dir + "/model_report"); !s) return s;
-    wrote("model_report/");
-    for (const std::string& w : lrep.weaknesses) out.notes.push_back("model: " + w);
-    tell("  " + std::to_string(model.basis_count) + " components (" + std::to_string(lrep.signal_components) +
-         " above the noise floor), " + std::to_string(model.trial_count) + " trials" +
-         (lrep.weaknesses.empty() ? "" : "; the model is weak (see the page)"));
+    if (!o.model.empty()) {
+        tell("using the learned model " + o.model);
+        AlignedBytes mb;
+        if (Status s = read_file(o.model, mb); !s) return s;
+        if (Status s = read_model(mb.span(), o.model, model); !s) return s;
+        bytes.assign(mb.data(), mb.data() + mb.size());
+        if (Status s = write_file_atomic(dir + "/model.pnml", std::span<const uint8_t>(bytes.data(), bytes.size())); !s) return s;
+        wrote("model.pnml");
+        int signal = -1;
+        if (!o.model_report.empty() && fs::is_regular_file(o.model_report + "/report.json")) {
+            fs::remove_all(dir + "/model_report", ec);
+            fs::copy(o.model_report, dir + "/model_report", fs::copy_options::recursive, ec);
+            if (ec) return Status::error("demo: cannot copy the training report '" + o.model_report + "': " + ec.message());
+            wrote("model_report/");
+            const nlohmann::json j = nlohmann::json::parse(read_text(o.model_report + "/report.json"), nullptr, false);
+            if (j.is_discarded()) return Status::error("demo: " + o.model_report + "/report.json: not valid JSON");
+            if (j.contains("weaknesses") && j["weaknesses"].is_array())
+                for (const auto& w : j["weaknesses"])
+                    if (w.is_string()) out.notes.push_back("model: " + w.get<std::string>());
+            if (j.contains("signal_components") && j["signal_components"].is_number_integer()) signal = j["signal_components"].get<int>();
+        } else {
+            fs::remove_all(dir + "/model_report", ec);
+            out.notes.push_back("model: no training report beside " + o.model + " (the page shows no training figures)");
+        }
+        tell("  " + std::to_string(model.basis_count) + " components" +
+             (signal >= 0 ? " (" + std::to_string(signal) + " above the noise floor)" : std::string()) + ", " +
+             std::to_string(model.trial_count) + " trials from " + std::to_string(model.subject_count) + " subjects");
+    } else {
+        const std::string corpus = dir + "/corpus";
+        fs::remove_all(corpus, ec);
+        SynthOptions so;
+        so.subjects = o.subjects;
+        so.scans_per_trial = o.scans_per_trial;
+        so.seed = o.seed;
+        Stage st_synth{&progress, 0.05f, 0.15f, "synth"};
+        so.progress = st_synth.progress();
+        tell("synthesising a corpus of " + std::to_string(o.subjects) + " subjects");
+        SynthSummary ss;
+        if (Status s = write_synthetic_corpus(tmpl, so, corpus, &ss); !s) return s;
+        tell("  " + std::to_string(ss.scans) + " scans in corpus/");
+        wrote("corpus/");
+
+        // 2. Learn.
+        tell("learning the breathing model (the paper's sections 4-6)");
+        std::unique_ptr<ScanSource> src;
+        if (Status s = open_corpus(corpus, src); !s) return s;
+        LearnReport lrep;
+        Stage st_learn{&progress, 0.15f, 0.55f, "learn"};
+        if (Status s = learn_model(*src, LearnOptions{}, st_learn.progress(), model, &lrep); !s) return s;
+        if (Status s = write_model(model, bytes); !s) return s;
+        if (Status s = write_file_atomic(dir + "/model.pnml", std::span<const uint8_t>(bytes.data(), bytes.size())); !s) return s;
+        wrote("model.pnml");
+        if (Status s = write_training_report(lrep, model, dir + "/model_report"); !s) return s;
+        wrote("model_report/");
+        for (const std::string& w : lrep.weaknesses) out.notes.push_back("model: " + w);
+        tell("  " + std::to_string(model.basis_count) + " components (" + std::to_string(lrep.signal_components) +
+             " above the noise floor), " + std::to_string(model.trial_count) + " trials" +
+             (lrep.weaknesses.empty() ? "" : "; the model is weak (see the page)"));
+    }
+    const bool have_report = fs::is_regular_file(dir + "/model_report/summary.txt");
     BreathingModelView view;
     if (Status s = model_view_from_learned(model, "model.pnml", view); !s) return s;
 
@@ -190,6 +273,9 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         if (Status s = bake_to_files(view, obj, ImportOptions{}, BakeOptions{}, outs, st_bake.progress(), res); !s) return s;
         for (const char* f : {".pnb", "_breathing.glb", "_report.json", "_report.txt", "_heatmap_chest.png", "_heatmap_stomach.png"})
             wrote(b.name + f);
+        if (Status s = write_character_weights_svg(dir + "/" + b.name + "_weights.svg", "Figure 12, " + b.name + " body", res.pnb, res.basis_order, model); !s)
+            return s;
+        wrote(b.name + "_weights.svg");
         char line[256];
         std::snprintf(line, sizeof line, "  volume error %.2f%%, chest share error %.3f, hands/feet/head %.3f mm, %u of %u vertices move",
                       res.report.max_volume_error * 100, res.report.max_chest_share_error, res.report.max_extremity_motion_mm,
@@ -209,7 +295,9 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
          ".row{display:flex;gap:1em;flex-wrap:wrap}.row figure{flex:1;min-width:300px;margin:0}"
          "#view{width:100%;height:480px;background:#eef;border:1px solid #ccc}</style></head><body>\n";
     h += "<h1>Pneuma: breathing for game characters</h1>\n<p>Everything on this page was made by <code>pneuma-bake demo</code> "
-         "from the project's own synthetic corpus: learned model, baked assets, clip and reports.</p>\n";
+         "from the project's own synthetic corpus: baked assets, clip and reports, and the learned model " +
+         (o.model.empty() ? std::string("(learned by this run)") : "(<code>" + svg::esc(fs::path(o.model).filename().string()) + "</code>, learned by the same pipeline)") +
+         ".</p>\n";
     if (!out.notes.empty()) {
         h += "<h2>Warnings</h2><ul>\n";
         for (const std::string& n : out.notes) h += "<li>" + svg::esc(n) + "</li>\n";
@@ -227,12 +315,19 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         h += "<figure><img src=\"" + b.name + "_heatmap_chest.png\" alt=\"chest breathing heat map\"><figcaption>chest</figcaption></figure>";
         h += "<figure><img src=\"" + b.name + "_heatmap_stomach.png\" alt=\"stomach breathing heat map\"><figcaption>stomach</figcaption></figure></div>\n";
     }
+    h += "<h2>Calibrated weights per character</h2>\n<p>Figure 12 for each baked body: the calibrated w(s, v) stored in its "
+         ".pnb and evaluated by the runtime (solid, first four bases in the asset's importance order), against the learned "
+         "model's own direction w(s, v) - w(s, 0) for the same component (dashed), which the calibration scales so that each "
+         "body's volume change is v and its chest share is s.</p>\n";
+    for (const Body& b : bodies)
+        h += "<h3>" + svg::esc(b.label) + "</h3><img class=\"character-weights\" src=\"" + b.name + "_weights.svg\" alt=\"calibrated w(s, v) of " +
+             svg::esc(b.label) + "\">\n";
     h += "<h2>The breath clip</h2>\n<img src=\"clip.svg\" alt=\"clip plot\">\n";
-    h += "<h2>The learned model</h2>\n<img src=\"model_report/fig12_weight_functions.svg\" alt=\"w_m(s, v)\">\n"
+    if (have_report) h += "<h2>The learned model</h2>\n<img src=\"model_report/fig12_weight_functions.svg\" alt=\"w_m(s, v)\">\n"
          "<div class=\"row\"><figure><img src=\"model_report/fig10_coefficient_vs_volume.svg\" alt=\"figure 10\"></figure>"
          "<figure><img src=\"model_report/fig11_slopes_per_type.svg\" alt=\"figure 11\"></figure>"
          "<figure><img src=\"model_report/variance_explained.svg\" alt=\"variance explained\"></figure></div>\n";
-    h += "<pre>" + svg::esc(read_text(dir + "/model_report/summary.txt")) + "</pre>\n";
+    if (have_report) h += "<pre>" + svg::esc(read_text(dir + "/model_report/summary.txt")) + "</pre>\n";
     h += "<h2>Bake reports</h2>\n";
     for (size_t i = 0; i < bodies.size(); ++i) h += "<pre>" + svg::esc(report_texts[i]) + "</pre>\n";
     h += "<h2>Files</h2><ul>\n";
@@ -243,14 +338,15 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
     // The 3D view: three.js from ./node_modules (scripts/demo-view.sh installs it); plays the
     // GLB's breathing animation and exposes the morph weights for the browser test.
     const std::string js =
-        "// 3D view of the demo GLB (three.js, installed by scripts/demo-view.sh).\n"
+        "// 3D view of the demo GLB (three.js, installed by scripts/demo-view.sh). window.pneumaView is\n"
+        "// the page's state for the browser test (tests/demo_browser_check.mjs).\n"
         "const status = document.getElementById('view-status');\n"
-        "window.pneumaView = {loaded: false, weights: () => null};\n"
+        "window.pneumaView = {loaded: false, error: null, animations: 0, morphTargetCount: 0, frames: 0, weights: () => null};\n"
         "try {\n"
         "  const THREE = await import('three');\n"
         "  const {GLTFLoader} = await import('three/addons/loaders/GLTFLoader.js');\n"
         "  const el = document.getElementById('view');\n"
-        "  const renderer = new THREE.WebGLRenderer({antialias: true});\n"
+        "  const renderer = new THREE.WebGLRenderer({antialias: true, preserveDrawingBuffer: true});\n"
         "  renderer.setSize(el.clientWidth, el.clientHeight);\n"
         "  el.appendChild(renderer.domElement);\n"
         "  const scene = new THREE.Scene();\n"
@@ -265,13 +361,16 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         "  for (const clip of gltf.animations) mixer.clipAction(clip).play();\n"
         "  let mesh = null;\n"
         "  gltf.scene.traverse(o => { if (o.morphTargetInfluences && !mesh) mesh = o; });\n"
-        "  window.pneumaView = {loaded: true, animations: gltf.animations.length,\n"
-        "                       weights: () => mesh ? Array.from(mesh.morphTargetInfluences) : null};\n"
+        "  const view = window.pneumaView;\n"
+        "  Object.assign(view, {loaded: true, animations: gltf.animations.length,\n"
+        "                       morphTargetCount: mesh ? mesh.morphTargetInfluences.length : 0,\n"
+        "                       weights: () => mesh ? Array.from(mesh.morphTargetInfluences) : null});\n"
         "  status.textContent = 'GLB loaded: ' + gltf.animations.length + ' animation(s), ' +\n"
-        "                       (mesh ? mesh.morphTargetInfluences.length : 0) + ' morph targets.';\n"
+        "                       view.morphTargetCount + ' morph targets.';\n"
         "  const clock = new THREE.Clock();\n"
-        "  renderer.setAnimationLoop(() => { mixer.update(clock.getDelta()); renderer.render(scene, camera); });\n"
+        "  renderer.setAnimationLoop(() => { mixer.update(clock.getDelta()); renderer.render(scene, camera); ++view.frames; });\n"
         "} catch (e) {\n"
+        "  window.pneumaView.error = String(e);\n"
         "  status.textContent += ' (' + e + ')';\n"
         "}\n";
     if (Status s = write_file_atomic(dir + "/view.js", js); !s) return s;

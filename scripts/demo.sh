@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the main job: the quick-start sample (bake a small
-# asset, load it in place, breathe it, print what it did), then `pneuma-bake demo` (synth ->
-# learn -> bake onto two bodies -> clip -> GLB, heat maps, plots, out/demo/index.html).
+# asset, load it in place, breathe it, print what it did), then `pneuma-bake demo` (the default
+# learned model, learned at build time by the target pneuma_default_model -> bake onto two
+# bodies -> clip -> GLB, heat maps, plots, out/demo/index.html).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build -j"${JOBS:-2}" --target pneuma_quickstart pneuma-bake
+cmake --build build -j"${JOBS:-2}" --target pneuma_quickstart pneuma-bake pneuma_default_model
 mkdir -p out
 build/samples/pneuma_quickstart out
 build/baker/pneuma-bake info out/quickstart.pnb | head -n 40

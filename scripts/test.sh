@@ -29,7 +29,7 @@ cmake --build build-nosimd -j"$JOBS"
 
 step "ASan + UBSan"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=address,undefined \
-  -DPNEUMA_BUILD_BENCH=OFF >/dev/null
+  -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_DEFAULT_MODEL=OFF >/dev/null
 cmake --build build-asan -j"$JOBS"
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure)
 
@@ -44,6 +44,13 @@ cmake -S . -B build-clang -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER
   -DPNEUMA_BUILD_BENCH=OFF >/dev/null
 cmake --build build-clang -j"$JOBS"
 (cd build-clang && ctest -j"$JOBS" --output-on-failure)
+
+step "default model: g++ and clang builds (informational; bytes are promised per binary only)"
+if cmp -s build/share/pneuma/default_model.pnml build-clang/share/pneuma/default_model.pnml; then
+  echo "default_model.pnml: identical bytes from g++ and clang"
+else
+  echo "default_model.pnml: g++ and clang builds differ in bytes (expected possible: docs/default-model.md)"
+fi
 
 step "AArch64 NEON under qemu"
 bash scripts/test-neon.sh

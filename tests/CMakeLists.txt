@@ -105,12 +105,35 @@ if(PNEUMA_BUILD_BAKER)
   add_test(NAME "tool: glTF output passes the Khronos glTF Validator"
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh $<TARGET_FILE:pneuma_tool_tests> ${CMAKE_BINARY_DIR}/npm)
   set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  # The demo's output, made once (a fixture) for the page checks below: build/tests/demo/.
+  set(_demo_dir ${CMAKE_CURRENT_BINARY_DIR}/demo)
+  add_test(NAME "demo: pneuma-bake demo writes the page (fixture for the demo checks)"
+           COMMAND pneuma-bake demo --quiet --out ${_demo_dir})
+  set_tests_properties("demo: pneuma-bake demo writes the page (fixture for the demo checks)" PROPERTIES
+    TIMEOUT 300 FIXTURES_REQUIRED body_template FIXTURES_SETUP demo_output
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
   # The demo's GLBs in three.js (the page's 3D view): loaded, animated, morph weights change.
   add_test(NAME "demo: the demo GLBs pass the glTF Validator and play in three.js (morph weights move)"
-           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-demo.sh $<TARGET_FILE:pneuma-bake> ${CMAKE_BINARY_DIR}/npm-three)
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-demo.sh ${_demo_dir} ${CMAKE_BINARY_DIR}/npm-three)
   set_tests_properties("demo: the demo GLBs pass the glTF Validator and play in three.js (morph weights move)" PROPERTIES
-    SKIP_RETURN_CODE 77 TIMEOUT 600 FIXTURES_REQUIRED body_template
-    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/body_template.cache")
+    SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output)
+  # The report page in Debian's chromium (playwright-core): no page errors, the 3D view loads the
+  # GLB and animates it, every image and plot is there; screenshot: build/tests/demo_page.png.
+  add_test(NAME "demo: the report page in chromium (3D view plays, images and plots present, screenshot)"
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-browser.sh ${_demo_dir} ${CMAKE_BINARY_DIR}/npm-browser
+                   ${CMAKE_CURRENT_BINARY_DIR}/demo_page.png)
+  set_tests_properties("demo: the report page in chromium (3D view plays, images and plots present, screenshot)" PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output)
+endif()
+
+# The default model that ships with pneuma-bake (baker/CMakeLists.txt, learned at build time)
+# is reproducible: the same pipeline run again gives the same bytes.
+if(PNEUMA_BUILD_BAKER AND PNEUMA_BUILD_DEFAULT_MODEL)
+  add_test(NAME "default model: synth + learn again gives the shipped default_model.pnml byte for byte"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/default_model_check.sh $<TARGET_FILE:pneuma-bake>
+                   ${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml ${CMAKE_CURRENT_BINARY_DIR}/default_model_regen)
+  set_tests_properties("default model: synth + learn again gives the shipped default_model.pnml byte for byte" PROPERTIES
+    TIMEOUT 300 FIXTURES_REQUIRED body_template ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
 endif()
 
 # Every pneuma-bake command shown in README.md and docs/*.md: options checked against the

@@ -176,10 +176,12 @@ TEST_CASE("pneuma-bake demo writes the assets, the GLB with its animation and th
     }
     for (const char* body : {"default", "second"}) {
         const std::string n = body;
-        for (const char* suffix : {".pnb", "_breathing.glb", "_report.json", "_report.txt", "_heatmap_chest.png", "_heatmap_stomach.png"}) {
+        for (const char* suffix : {".pnb", "_breathing.glb", "_report.json", "_report.txt", "_heatmap_chest.png", "_heatmap_stomach.png",
+                                   "_weights.svg"}) {
             const std::string f = n + suffix;
             CHECK_MESSAGE(fs::exists(dir + "/" + f), f);
-            if (f.find(".png") != std::string::npos) CHECK_MESSAGE(page.find("src=\"" + f + "\"") != std::string::npos, f);
+            if (f.find(".png") != std::string::npos || f.find(".svg") != std::string::npos)
+                CHECK_MESSAGE(page.find("src=\"" + f + "\"") != std::string::npos, f);
         }
         // The asset loads in the runtime; the GLB carries morph targets and an animation.
         AlignedBytes pnb;

@@ -1,5 +1,5 @@
 // `pneuma-bake demo`: the whole pipeline in one command, for a first look (README, issue 8).
-// synth (a small corpus) -> learn (.pnml + training report) -> bake onto the default body and
+// the default learned model (or synth a small corpus -> learn: .pnml + training report) -> bake onto the default body and
 // a second, clearly different shape-space body (.pnb, GLB with morph targets and a breathing
 // animation, heat maps, bake reports) -> a breath clip (procedural, or the real recording
 // when given) -> an HTML page (index.html) that shows all of it.
@@ -21,6 +21,11 @@ struct DemoOptions {
     uint64_t seed = 1;
     float clip_seconds = 30.f;        // procedural clip length (rest breathing)
     std::string recording;            // a respiration CSV (belt at 100 Hz); empty: procedural clip
+    // A learned model (.pnml) to use instead of synthesising a corpus and learning one (then
+    // subjects, scans_per_trial and seed are unused), and the folder of its training report
+    // (`pneuma-bake learn --report`), copied into out/model_report for the page. pneuma-bake
+    // demo passes the default model that ships with it (docs/default-model.md).
+    std::string model, model_report;
 };
 
 struct DemoResult {

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The shipped default model is reproducible: regenerates it with the project's own pipeline
+# (scripts/default-model.sh: pneuma-bake synth 6 subjects, seed 1 -> pneuma-bake learn) into
+# SCRATCH and compares it with SHIPPED byte for byte, and the training report's figures too
+# (report.json and summary.txt hold timings, so they are compared without them).
+# usage: tests/default_model_check.sh PNEUMA_BAKE SHIPPED.pnml SCRATCH_DIR
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+bake=$1 shipped=$2 scratch=$3
+[ -f "$shipped" ] || { echo "FAIL: $shipped is missing (build the target pneuma_default_model)"; exit 1; }
+rm -rf "$scratch"
+bash "$here/scripts/default-model.sh" "$bake" "$scratch"
+if ! cmp "$shipped" "$scratch/default_model.pnml"; then
+  echo "FAIL: the regenerated model differs from $shipped"; exit 1
+fi
+echo "default_model.pnml: identical ($(stat -c %s "$shipped") bytes)"
+ship_report="$(dirname "$shipped")/default_model_report"
+for f in fig10_coefficient_vs_volume.svg fig11_slopes_per_type.svg fig12_weight_functions.svg variance_explained.svg; do
+  cmp "$ship_report/$f" "$scratch/default_model_report/$f" || { echo "FAIL: $f differs"; exit 1; }
+done
+diff <(grep -v '^time:' "$ship_report/summary.txt") <(grep -v '^time:' "$scratch/default_model_report/summary.txt") \
+  || { echo "FAIL: summary.txt differs (besides its timing line)"; exit 1; }
+echo "training report figures and summary: identical"
+rm -rf "$scratch"
