@@ -2,7 +2,8 @@
 # The shipped default model is reproducible: regenerates it with the project's own pipeline
 # (scripts/default-model.sh: pneuma-bake synth 6 subjects, seed 1 -> pneuma-bake learn) into
 # SCRATCH and compares it with SHIPPED byte for byte, and the training report's figures too
-# (report.json and summary.txt hold timings, so they are compared without them).
+# (report.json and summary.txt hold timings, so they are compared without them), and checks that
+# `pneuma-bake demo --relearn` learns the same bytes.
 # usage: tests/default_model_check.sh PNEUMA_BAKE SHIPPED.pnml SCRATCH_DIR
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -21,4 +22,9 @@ done
 diff <(grep -v '^time:' "$ship_report/summary.txt") <(grep -v '^time:' "$scratch/default_model_report/summary.txt") \
   || { echo "FAIL: summary.txt differs (besides its timing line)"; exit 1; }
 echo "training report figures and summary: identical"
+# The demo's own learning path (pneuma-bake demo --relearn: the same settings through the
+# library calls) learns the same bytes.
+"$bake" demo --relearn --quiet --out "$scratch/demo"
+cmp "$shipped" "$scratch/demo/model.pnml" || { echo "FAIL: pneuma-bake demo --relearn learned a different model"; exit 1; }
+echo "pneuma-bake demo --relearn: the same model.pnml"
 rm -rf "$scratch"
