@@ -1,4 +1,5 @@
-// pneuma-bake demo [--out DIR]: synth -> learn -> bake onto two bodies -> clip -> HTML page.
+// pneuma-bake demo [--out DIR]: the default learned model (or synth -> learn with --relearn) -> bake
+// onto two bodies -> clip -> HTML page.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>

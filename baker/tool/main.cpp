@@ -27,7 +27,7 @@ const Command kCommands[] = {
      "bake --model M --character C --out O.pnb", &cmd_bake},
     {"preview", "write the character as the runtime deforms it at (s, v)",
      "preview --asset A --character C --out O", &cmd_preview},
-    {"demo", "the whole pipeline: synth, learn, bake onto two bodies, clip, GLB, HTML report",
+    {"demo", "the whole pipeline: default model (or synth + learn), bake onto two bodies, clip, GLB, HTML report",
      "demo [--out DIR]", &cmd_demo},
 };
 
