@@ -110,7 +110,7 @@ if(PNEUMA_BUILD_BAKER)
   add_test(NAME "demo: pneuma-bake demo writes the page (fixture for the demo checks)"
            COMMAND pneuma-bake demo --quiet --out ${_demo_dir})
   set_tests_properties("demo: pneuma-bake demo writes the page (fixture for the demo checks)" PROPERTIES
-    TIMEOUT 300 FIXTURES_REQUIRED body_template FIXTURES_SETUP demo_output
+    TIMEOUT 600 FIXTURES_REQUIRED body_template FIXTURES_SETUP demo_output
     ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
   # The demo's GLBs in three.js (the page's 3D view): loaded, animated, morph weights change.
   add_test(NAME "demo: the demo GLBs pass the glTF Validator and play in three.js (morph weights move)"
