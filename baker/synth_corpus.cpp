@@ -74,22 +74,39 @@ std::vector<ScanPlan> plan_scans(Rng& rng, const BreathingTraits& t, const Synth
         p.target.seed = rng.next() | 1;
         plans.push_back(p);
     };
+    // Each draw is its own statement: function arguments are evaluated in an unspecified order
+    // (g++ and clang differ), which would make the corpus depend on the compiler. The order is
+    // the one g++ used (breathing type before the breath's phase), so g++ corpora keep their bytes.
     for (int k = 0; k < o.scans_per_trial; ++k) {
         const double vt = t.tidal_l * std::clamp(rng.normal(1.0, 0.15), 0.6, 1.5);  // breath-to-breath variation
-        add(T_NORMAL, k, cycle_volume(vt, rng.uniform()), t.normal_share + rng.normal(0, 0.03));
+        const double s = t.normal_share + rng.normal(0, 0.03);
+        const double v = cycle_volume(vt, rng.uniform());
+        add(T_NORMAL, k, v, s);
     }
     for (int k = 0; k < o.scans_per_trial; ++k) {
         // Deliberate chest breathing: deeper breaths, the rib cage does nearly all of it.
         const double vt = t.tidal_l * rng.uniform(1.2, 2.2);
-        add(T_CHEST, k, cycle_volume(vt, rng.uniform()), rng.normal(0.88, 0.04));
+        const double s = rng.normal(0.88, 0.04);
+        const double v = cycle_volume(vt, rng.uniform());
+        add(T_CHEST, k, v, s);
     }
     for (int k = 0; k < o.scans_per_trial; ++k) {
         const double vt = t.tidal_l * rng.uniform(1.2, 2.2);
-        add(T_STOMACH, k, cycle_volume(vt, rng.uniform()), rng.normal(0.15, 0.05));
+        const double s = rng.normal(0.15, 0.05);
+        const double v = cycle_volume(vt, rng.uniform());
+        add(T_STOMACH, k, v, s);
     }
     // Extremes: bigger breaths are more rib-cage led (Verschakelen 1995).
-    for (int k = 0; k < o.extremes; ++k) add(T_FULL_INHALE, k, t.ic_l * rng.uniform(0.9, 1.0), t.normal_share + 0.08 + rng.normal(0, 0.03));
-    for (int k = 0; k < o.extremes; ++k) add(T_FULL_EXHALE, k, -t.erv_l * rng.uniform(0.85, 1.0), t.normal_share + rng.normal(0, 0.03));
+    for (int k = 0; k < o.extremes; ++k) {
+        const double s = t.normal_share + 0.08 + rng.normal(0, 0.03);
+        const double v = t.ic_l * rng.uniform(0.9, 1.0);
+        add(T_FULL_INHALE, k, v, s);
+    }
+    for (int k = 0; k < o.extremes; ++k) {
+        const double s = t.normal_share + rng.normal(0, 0.03);
+        const double v = -t.erv_l * rng.uniform(0.85, 1.0);
+        add(T_FULL_EXHALE, k, v, s);
+    }
     return plans;
 }
 

@@ -45,12 +45,9 @@ cmake -S . -B build-clang -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER
 cmake --build build-clang -j"$JOBS"
 (cd build-clang && ctest -j"$JOBS" --output-on-failure)
 
-step "default model: g++ and clang builds (informational; bytes are promised per binary only)"
-if cmp -s build/share/pneuma/default_model.pnml build-clang/share/pneuma/default_model.pnml; then
-  echo "default_model.pnml: identical bytes from g++ and clang"
-else
-  echo "default_model.pnml: g++ and clang builds differ in bytes (expected possible: docs/default-model.md)"
-fi
+step "default model: the g++ and clang builds learn the same bytes"
+cmp build/share/pneuma/default_model.pnml build-clang/share/pneuma/default_model.pnml
+echo "default_model.pnml: identical bytes from g++ and clang"
 
 step "AArch64 NEON under qemu"
 bash scripts/test-neon.sh
