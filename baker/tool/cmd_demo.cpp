@@ -56,7 +56,12 @@ int cmd_demo(const Args& args) {
     std::string missing_default;
     if (!o.model.empty()) {
         if (!std::filesystem::is_regular_file(o.model)) return fail("demo: --model: cannot open '" + o.model + "'");
-        if (!model_report_given) o.model_report = std::filesystem::path(o.model).replace_extension().string() + "_report";
+        if (!model_report_given) {  // MODEL_report/ (scripts/default-model.sh) or MODEL.pnml.report/ (learn's default)
+            o.model_report = std::filesystem::path(o.model).replace_extension().string() + "_report";
+            if (!std::filesystem::is_regular_file(o.model_report + "/report.json") &&
+                std::filesystem::is_regular_file(o.model + ".report/report.json"))
+                o.model_report = o.model + ".report";
+        }
     } else if (!relearn) {
         const std::string def = default_model_path();
         if (std::filesystem::is_regular_file(def)) {
