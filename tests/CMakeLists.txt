@@ -137,7 +137,8 @@ if(PNEUMA_BUILD_BAKER AND PNEUMA_BUILD_DEFAULT_MODEL)
 endif()
 
 # Every pneuma-bake command shown in README.md and docs/*.md: options checked against the
-# tool's usage, and run for real where the test can prepare the inputs in seconds.
+# tool's usage, and run for real where the test can prepare the inputs in seconds; a second test
+# runs the heavy ones (synth, render, learn, demo).
 if(PNEUMA_BUILD_BAKER)
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)
@@ -145,5 +146,14 @@ if(PNEUMA_BUILD_BAKER)
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py $<TARGET_FILE:pneuma-bake>
                      ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands)
     set_tests_properties("docs: every pneuma-bake command in README.md and docs/*.md" PROPERTIES TIMEOUT 120)
+    # The synth / render / learn / demo commands of the docs, run for real (about 2 min in Release;
+    # not in sanitizer builds, where they would take ten times that).
+    if(NOT PNEUMA_SANITIZE)
+      add_test(NAME "docs: the synth, render, learn and demo commands in README.md and docs/*.md run as written"
+               COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py $<TARGET_FILE:pneuma-bake>
+                       ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands_heavy --heavy)
+      set_tests_properties("docs: the synth, render, learn and demo commands in README.md and docs/*.md run as written" PROPERTIES
+        TIMEOUT 900 FIXTURES_REQUIRED body_template ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
+    endif()
   endif()
 endif()

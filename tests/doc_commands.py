@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Every `pneuma-bake` command shown in README.md and docs/*.md, checked against the tool.
 
-Usage: doc_commands.py PNEUMA_BAKE SOURCE_DIR WORK_DIR
+Usage: doc_commands.py PNEUMA_BAKE SOURCE_DIR WORK_DIR [--heavy]
 
 Commands are taken from ```sh (or unlabelled) fenced blocks and from 4-space indented blocks; a trailing
 backslash joins lines, a ` # ` starts a comment. Each command gets two checks:
@@ -11,7 +11,10 @@ backslash joins lines, a ` # ` starts a comment. Each command gets two checks:
      WORK_DIR (prepared inputs: a spirometer flow CSV, the golden model, a character reconstructed
      from it, a procedural clip). They must exit 0 and write the files they name with --out.
 Commands that need a learned corpus or the full body template (synth, render, learn, demo)
-get the options check only: they take minutes, and their own tests (body:, learn:, demo:) run them.
+take minutes: by default they get the options check only; with --heavy (a separate CTest test, not
+run in sanitizer builds) only they are run, each in a fresh folder of its own, with the inputs they
+name prepared there (a small corpus for CORPUS/CORPUS_DIR, a body reconstructed from a model, baked
+to a GLB, for my_body.glb, a learned model for my_model.pnml). They run exactly as written: no option is changed.
 Usage synopses (lines with [optional] parts or a|b alternatives) get the options check only.
 """
 import math
@@ -21,6 +24,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import time
 
 HEAVY = {"synth", "render", "learn", "demo"}
 
@@ -96,12 +100,68 @@ def write_belts_csv(path):
             f.write(f"{t:.2f},{2.0 + 0.8 * math.sin(ph):.4f},{1.5 + 0.4 * math.sin(ph - 0.2):.4f}\n")
 
 
+def run_heavy(exe, src, work, commands):
+    """Runs the synth / render / learn / demo commands of the docs, each in its own folder."""
+    def tool(args, cwd, timeout=900):
+        return subprocess.run([exe] + args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+
+    def prepare(args, what):
+        r = tool(args, work)
+        if r.returncode != 0:
+            sys.exit(f"preparing {what}: pneuma-bake {' '.join(args)} failed ({r.returncode}):\n{r.stderr}")
+
+    # Shared inputs: a small corpus and the model learned from it, and a closed A-pose body in the
+    # template's topology reconstructed from that model.
+    prepare(["synth", "--subjects", "4", "--scans-per-trial", "4", "--seed", "3", "--quiet", "--out", "small_corpus"],
+            "a small corpus")
+    prepare(["learn", "small_corpus", "--out", "small_model.pnml", "--quiet"], "a learned model")
+    prepare(["reconstruct", "--model", "small_model.pnml", "--s", "0.5", "--v", "0", "--out", "body.obj"], "a body")
+    prepare(["bake", "--model", "small_model.pnml", "--character", "body.obj", "--out", "body.pnb", "--gltf", "body.glb"],
+            "the body as a GLB")
+    inputs = {"CORPUS": "small_corpus", "CORPUS_DIR": "small_corpus", "corpus": "small_corpus",
+              "my_body.glb": "body.glb", "my_model.pnml": "small_model.pnml"}
+    failures, ran = [], 0
+    for n, (where, words) in enumerate(commands):
+        cwd = os.path.join(work, f"cmd{n:02d}")
+        os.makedirs(cwd)
+        outs = {words[i + 1] for i, w in enumerate(words[:-1]) if w in ("--out", "--report")}
+        for name in words[2:]:
+            if name in inputs and name not in outs:
+                os.symlink(os.path.join(work, inputs[name]), os.path.join(cwd, name))
+        t0 = time.monotonic()
+        r = tool(words[1:], cwd)
+        ran += 1
+        print(f"run      {where}: {' '.join(words)}   ({time.monotonic() - t0:.1f} s)", flush=True)
+        if r.returncode != 0:
+            failures.append(f"{where}: exit {r.returncode}: {' '.join(words)}\n{r.stderr.strip()}")
+            continue
+        for o in outs:
+            if not os.path.exists(os.path.join(cwd, o)):
+                failures.append(f"{where}: did not write {o}: {' '.join(words)}")
+        shutil.rmtree(cwd, ignore_errors=True)  # paper-scale corpora are hundreds of MB
+    print(f"doc commands (heavy): {ran} run, {len(failures)} failures")
+    for f in failures:
+        print("FAIL " + f)
+    return 1 if failures or ran == 0 else 0
+
+
 def main():
     exe, src, work = sys.argv[1], sys.argv[2], sys.argv[3]
+    heavy = len(sys.argv) > 4 and sys.argv[4] == "--heavy"
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     docs = [os.path.join(src, "README.md")] + sorted(
         os.path.join(src, "docs", f) for f in os.listdir(os.path.join(src, "docs")) if f.endswith(".md"))
+
+    if heavy:
+        commands = []
+        for doc in docs:
+            for line, cmd in extract(doc):
+                words = shlex.split(cmd)
+                synopsis = "[" in cmd or any("|" in w for w in words)
+                if len(words) >= 2 and words[1] in HEAVY and not synopsis:
+                    commands.append((f"{os.path.relpath(doc, src)}:{line}", words))
+        return run_heavy(exe, src, work, commands)
 
     def tool(args, check=True):
         r = subprocess.run([exe] + args, cwd=work, capture_output=True, text=True, timeout=120)
