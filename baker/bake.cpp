@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -386,7 +387,9 @@ std::string BakeReport::json() const {
                      {"max_extremity_motion_mm", max_extremity_motion_mm},
                      {"max_roughness_mm", max_roughness_mm},
                      {"max_displacement_mm", max_displacement_mm},
-                     {"fit_rms_mm", fit_rms_mm}};
+                     {"fit_rms_mm", fit_rms_mm},
+                     {"collapse_error_mm", collapse_error_mm}};
+    j["heatmaps"] = {{"v_l", heatmap_v_l}, {"max_mm", heatmap_max_mm}};
     j["calibration"] = {{"scale_min", calibration_scale_min}, {"scale_max", calibration_scale_max}, {"correction", calibration_correction}};
     j["notes"] = notes;
     return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
@@ -404,13 +407,18 @@ std::string BakeReport::text() const {
                   "  hands, feet, head: max motion %.4f mm\n"
                   "  smoothness: max |delta - mean of neighbours| %.4f mm at v_max (max displacement %.2f mm)\n"
                   "  fit of the template torso: rms %.2f mm\n"
+                  "  collapse (pn_collapse, A + v B): max error %.3f mm\n"
                   "  calibration: model weights scaled by %.3g..%.3g, chest correction up to %.0f%% of the weights\n",
                   model.c_str(), character.c_str(), path.c_str(), alignment.c_str(), joint_convention.c_str(), measurement.c_str(),
                   table.c_str(), vertex_count, affected_count, basis_count, pose_joints, storage == PN_STORAGE_INT16 ? "int16" : "float32",
                   max_quantization_error_m * 1e3, rest_volume_l, max_volume_error * 100, max_chest_share_error, max_extremity_motion_mm,
-                  max_roughness_mm, max_displacement_mm, fit_rms_mm, calibration_scale_min, calibration_scale_max,
+                  max_roughness_mm, max_displacement_mm, fit_rms_mm, collapse_error_mm, calibration_scale_min, calibration_scale_max,
                   calibration_correction * 100);
     std::string s = b;
+    if (heatmap_max_mm > 0) {
+        std::snprintf(b, sizeof b, "  heat maps: maximum inhale v = %.2f L, colour scale 0 .. %.2f mm\n", heatmap_v_l, heatmap_max_mm);
+        s += b;
+    }
     s += "  level of detail (error in mm when only the first k bases are used):";
     for (size_t k = 0; k < lod_error_mm.size(); ++k) {
         std::snprintf(b, sizeof b, " k=%zu: %.3f", k, lod_error_mm[k]);
@@ -953,7 +961,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                     for (uint32_t m = 0; m < M; ++m) raw.table[(size_t(k) * J + j) * M + m] = (float)cal[size_t(k) * J + j][m];
             rep.table = "bicubic";
             char b[200];
-            std::snprintf(b, sizeof b, "a linear-in-v table would miss the volume by %.2f%%: bicubic table with %u v knots (no pn_collapse)",
+            std::snprintf(b, sizeof b, "a linear-in-v table would miss the volume by %.2f%%: bicubic table with %u v knots (pn_collapse fits a line over v)",
                           lin_err * 100, J);
             rep.notes.push_back(b);
         } else {
@@ -1115,6 +1123,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                 }
             }
         }
+    for (float s : ss) rep.collapse_error_mm = std::max(rep.collapse_error_mm, baked_collapse_error_mm(b, s));
     out.measure_vertices = S.x;
     out.measure_triangles = S.tri;
     out.measure_region = S.region;
@@ -1166,8 +1175,12 @@ Status bake_to_files(const BreathingModelView& model, const std::string& charact
         pn_baked b;
         if (pn_result r = pn_baked_load(img.data(), img.size(), &b); r != PN_OK) return Status::error(std::string("bake: ") + pn_result_message(r));
         MorphTargetOptions mo = outputs.morph;
-        if (mo.mode == MorphMode::Collapsed && out.raw.table_kind != PN_TABLE_CUBIC_S_LINEAR_V)
-            return Status::error(outputs.gltf + ": collapsed morph targets need a linear-in-v table; bake with --table linear");
+        if (mo.mode == MorphMode::Collapsed && out.raw.table_kind != PN_TABLE_CUBIC_S_LINEAR_V) {
+            char note[200];
+            std::snprintf(note, sizeof note, "collapsed morph targets at s = %.2f: least-squares line over v, max error %.3f mm", mo.s,
+                          baked_collapse_error_mm(b, mo.s));
+            out.report.notes.push_back(note);
+        }
         MorphTargets mt;
         if (Status s = morph_targets_from_baked(b, c.vertex_count(), mo, mt); !s) return Status::error(outputs.gltf + ": " + s.message());
         MorphAnimation an;
@@ -1183,23 +1196,28 @@ Status bake_to_files(const BreathingModelView& model, const std::string& charact
         go.binary = glb;
         if (Status s = write_character_gltf(scene, go, gltf); !s) return Status::error(outputs.gltf + ": " + s.message());
     }
-    // Heat maps at maximum inhale from the written asset.
+    // Heat maps at maximum inhale from the written asset, on one colour scale.
     std::vector<float> chest_d, stomach_d;
+    float smin = 0, smax = 1, vmin = -1, vmax = 3;
     if (!outputs.heatmap_prefix.empty()) {
         AlignedBytes img(out.pnb.data(), out.pnb.size());
         pn_baked b;
         if (pn_result r = pn_baked_load(img.data(), img.size(), &b); r != PN_OK) return Status::error(std::string("bake: ") + pn_result_message(r));
         const uint32_t M = pn_baked_basis_count(&b), N = c.vertex_count();
-        float smin, smax, vmin, vmax;
         pn_baked_ranges(&b, &smin, &smax, &vmin, &vmax);
         std::vector<float> w(M + 1);
+        float mx = 0;
         for (auto [s, d] : {std::pair<float, std::vector<float>*>{smax, &chest_d}, {smin, &stomach_d}}) {
             pn_weights(&b, s, vmax, w.data(), M + 1);
             d->assign(size_t(N) * 3, 0.f);
             pn_eval_job job{};
             job.baked = &b, job.weights = w.data(), job.k = M, job.out = d->data(), job.out_stride = 12, job.out_count = N;
             pn_evaluate(&job);
+            for (size_t i = 0; i + 2 < d->size(); i += 3)
+                mx = std::max(mx, std::sqrt((*d)[i] * (*d)[i] + (*d)[i + 1] * (*d)[i + 1] + (*d)[i + 2] * (*d)[i + 2]) * 1e3f);
         }
+        out.report.heatmap_v_l = vmax;
+        out.report.heatmap_max_mm = mx;
     }
     // Everything is in memory: write the outputs, each atomically.
     if (Status s = write_file_atomic(outputs.pnb, out.pnb); !s) return s;
@@ -1210,14 +1228,75 @@ Status bake_to_files(const BreathingModelView& model, const std::string& charact
     if (!outputs.report_text.empty())
         if (Status s = write_file_atomic(outputs.report_text, out.report.text()); !s) return s;
     if (!outputs.heatmap_prefix.empty()) {
-        float mx = 0;
-        for (const auto* d : {&chest_d, &stomach_d})
-            for (size_t i = 0; i + 2 < d->size(); i += 3)
-                mx = std::max(mx, std::sqrt((*d)[i] * (*d)[i] + (*d)[i + 1] * (*d)[i + 1] + (*d)[i + 2] * (*d)[i + 2]) * 1e3f);
-        if (Status s = write_heatmap_png(outputs.heatmap_prefix + "_chest.png", c, chest_d, mx); !s) return s;
-        if (Status s = write_heatmap_png(outputs.heatmap_prefix + "_stomach.png", c, stomach_d, mx); !s) return s;
+        const float mx = (float)out.report.heatmap_max_mm;
+        const std::string name = std::filesystem::path(character_path).filename().string();
+        char title[256];
+        std::snprintf(title, sizeof title, "%s: chest breathing (s = %.2f), maximum inhale v = %.2f L", name.c_str(), smax, vmax);
+        if (Status s = write_heatmap_png(outputs.heatmap_prefix + "_chest.png", c, chest_d, mx, title); !s) return s;
+        std::snprintf(title, sizeof title, "%s: stomach breathing (s = %.2f), maximum inhale v = %.2f L", name.c_str(), smin, vmax);
+        if (Status s = write_heatmap_png(outputs.heatmap_prefix + "_stomach.png", c, stomach_d, mx, title); !s) return s;
     }
     return {};
+}
+
+// ---- Heat maps and collapse error -----------------------------------------------------------
+
+Image heatmap_image(const Character& c, const std::vector<float>& delta, float max_mm, const std::string& title, int height,
+                    BodyViewsLayout* layout) {
+    const uint32_t N = c.vertex_count();
+    double ground = INFINITY;
+    for (uint32_t v = 0; v < N; ++v) ground = std::min(ground, (double)c.positions[size_t(v) * 3 + 1]);
+    if (!std::isfinite(ground)) ground = 0;
+    std::vector<Vec3> rest(N), moved(N);
+    for (uint32_t v = 0; v < N; ++v) {
+        const float* p = &c.positions[size_t(v) * 3];
+        const float* d = &delta[size_t(v) * 3];
+        rest[v] = {p[0], p[1] - ground, p[2]};
+        moved[v] = {p[0] + (double)d[0], p[1] - ground + (double)d[1], p[2] + (double)d[2]};
+    }
+    std::vector<Triangle> tris(c.indices.size() / 3);
+    for (size_t t = 0; t < tris.size(); ++t) tris[t] = {c.indices[t * 3], c.indices[t * 3 + 1], c.indices[t * 3 + 2]};
+    BodyPicture pic;
+    pic.title = title;
+    pic.positions = moved;
+    pic.triangles = tris;
+    pic.reference = rest;
+    pic.max_mm = max_mm;
+    pic.height_px = height;
+    pic.legend_title = "displacement";
+    if (layout) *layout = body_views_layout(pic);
+    return render_body_views(pic);
+}
+
+Status write_heatmap_png(const std::string& path, const Character& c, const std::vector<float>& delta, float max_mm,
+                         const std::string& title, int height) {
+    if (delta.size() != size_t(c.vertex_count()) * 3) return Status::error(path + ": heat map: one delta per vertex expected");
+    if (height < 240 || height > 4096) return Status::error(path + ": heat map: height must be 240 .. 4096 pixels");
+    if (c.vertex_count() == 0) return Status::error(path + ": heat map: the character has no vertices");
+    return write_png(path, heatmap_image(c, delta, max_mm, title, height));
+}
+
+double baked_collapse_error_mm(const pn_baked& b, float s, uint32_t v_samples) {
+    const uint32_t M = pn_baked_basis_count(&b), A = pn_baked_affected_count(&b);
+    float smin, smax, vmin, vmax;
+    pn_baked_ranges(&b, &smin, &smax, &vmin, &vmax);
+    std::vector<float> ca(size_t(A) * 3 + 3), cb(ca.size()), d(ca.size()), w(M + 1);
+    if (pn_collapse(&b, s, M, ca.data(), cb.data(), A + 1) != PN_OK) return INFINITY;
+    double worst = 0;
+    for (uint32_t i = 0; i < std::max(2u, v_samples); ++i) {
+        const float v = vmin + (vmax - vmin) * i / (std::max(2u, v_samples) - 1);
+        pn_weights(&b, s, v, w.data(), M + 1);
+        pn_evaluate_sparse(&b, w.data(), M, 0, d.data(), 12, A + 1);
+        for (uint32_t x = 0; x < A; ++x) {
+            double e2 = 0;
+            for (int k = 0; k < 3; ++k) {
+                const double e = (double)d[x * 3 + k] - ((double)ca[x * 3 + k] + (double)v * cb[x * 3 + k]);
+                e2 += e * e;
+            }
+            worst = std::max(worst, std::sqrt(e2));
+        }
+    }
+    return worst * 1e3;
 }
 
 }  // namespace pneuma::baker

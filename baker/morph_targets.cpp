@@ -59,8 +59,9 @@ Status morph_targets_from_baked(const pn_baked& baked, uint32_t vertex_count, co
         pn_weights(&baked, o.s, 0.f, w0.data(), M + 1);
         out.default_weights.assign(w0.begin(), w0.begin() + k);
     } else {
-        if (baked.table == nullptr || baked.table->kind != PN_TABLE_CUBIC_S_LINEAR_V)
-            return Status::error("morph targets: collapsed mode needs a CUBIC_S_LINEAR_V weight table");
+        // Linear-in-v tables collapse exactly; bicubic ones to their least-squares line over v
+        // (pn_collapse; the bake report gives its error).
+        if (baked.table == nullptr) return Status::error("morph targets: the asset has no weight table");
         std::vector<float> a(size_t(A) * 3 + 3), b(size_t(A) * 3 + 3);
         if (pn_result r = pn_collapse(&baked, o.s, k, a.data(), b.data(), A + 1); r != PN_OK)
             return Status::error(std::string("morph targets: pn_collapse: ") + pn_result_message(r));

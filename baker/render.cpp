@@ -173,6 +173,17 @@ void draw_text(Image& image, int x, int y, const std::string& text, Rgb color, i
     }
 }
 
+std::vector<std::string> legend_labels(double max_mm) {
+    const int ticks = 4;
+    std::vector<std::string> out;
+    for (int k = 0; k <= ticks; ++k) {
+        char label[48];
+        std::snprintf(label, sizeof label, max_mm < 10 ? "%.1f mm" : "%.0f mm", max_mm * k / ticks);
+        out.push_back(label);
+    }
+    return out;
+}
+
 void draw_legend(Image& image, int x, int y, int width, int height, double max_mm) {
     const Rgb ink{0.15f, 0.15f, 0.15f};
     for (int j = 0; j < height; ++j) {
@@ -187,14 +198,12 @@ void draw_legend(Image& image, int x, int y, int width, int height, double max_m
         image.set(x + i, y - 1, ink);
         image.set(x + i, y + height, ink);
     }
-    const int ticks = 4;
+    const std::vector<std::string> labels = legend_labels(max_mm);
+    const int ticks = (int)labels.size() - 1;
     for (int k = 0; k <= ticks; ++k) {
-        const double value = max_mm * k / ticks;
         const int ty = y + height - 1 - (int)std::lround(double(height - 1) * k / ticks);
         for (int i = 0; i < 6; ++i) image.set(x + width + i, ty, ink);
-        char label[32];
-        std::snprintf(label, sizeof label, max_mm < 10 ? "%.1f mm" : "%.0f mm", value);
-        draw_text(image, x + width + 10, ty - 6, label, ink, 2);
+        draw_text(image, x + width + 10, ty - 6, labels[k], ink, 2);
     }
 }
 
@@ -216,35 +225,55 @@ Status write_png(const std::string& path, const Image& image) {
     return write_file_atomic(path, png);
 }
 
-Image render_body_views(const BodyPicture& pic) {
-    const int ss = 2;
+namespace {
+// The layout and, for heat maps, the per-vertex distances behind it.
+BodyViewsLayout layout_of(const BodyPicture& pic, std::vector<double>* distances) {
+    BodyViewsLayout l;
     const int h = pic.height_px;
     const bool heat = !pic.reference.empty();
     const Bounds b = bounds_of(pic.positions);
     const double body_h = std::max(b.hi.y, 0.2);
     const double scale = (h - 90.0) / body_h;  // room for the title and captions
+    const double wf = view_extent(pic.positions, 0, nullptr), ws = view_extent(pic.positions, 90, nullptr);
+    const int margin = 30;
+    l.front_w = int(wf * scale) + 2 * margin, l.side_w = int(ws * scale) + 2 * margin;
+    l.width = l.front_w + l.side_w + (heat ? 170 : 0);
+    l.height = h;
+    if (heat) {
+        l.legend_x = l.front_w + l.side_w + 20, l.legend_y = 70, l.legend_w = 28, l.legend_h = h - 180;
+        std::vector<double> d = distances_mm(pic.positions, pic.reference);
+        l.max_mm = pic.max_mm;
+        if (l.max_mm <= 0)
+            for (double x : d) l.max_mm = std::max(l.max_mm, x);
+        if (distances) *distances = std::move(d);
+    }
+    return l;
+}
+}  // namespace
+
+BodyViewsLayout body_views_layout(const BodyPicture& picture) { return layout_of(picture, nullptr); }
+
+Image render_body_views(const BodyPicture& pic) {
+    const int ss = 2;
+    const int h = pic.height_px;
+    const bool heat = !pic.reference.empty();
+    std::vector<double> d;
+    const BodyViewsLayout l = layout_of(pic, &d);
+    const Bounds b = bounds_of(pic.positions);
+    const double body_h = std::max(b.hi.y, 0.2);
+    const double scale = (h - 90.0) / body_h;
     double cf = 0, cs = 0;
     const double wf = view_extent(pic.positions, 0, &cf), ws = view_extent(pic.positions, 90, &cs);
     const int margin = 30;
-    const int front_w = int(wf * scale) + 2 * margin, side_w = int(ws * scale) + 2 * margin;
-    const int legend_w = heat ? 170 : 0;
-    const int w = front_w + side_w + legend_w;
-    Image big(w * ss, h * ss, kBackground);
+    const int front_w = l.front_w, side_w = l.side_w;
+    Image big(l.width * ss, h * ss, kBackground);
     std::vector<Rgb> colors;
-    double max_mm = pic.max_mm;
-    if (heat) {
-        const std::vector<double> d = distances_mm(pic.positions, pic.reference);
-        if (max_mm <= 0)
-            for (double x : d) max_mm = std::max(max_mm, x);
-        colors = heat_colors(d, max_mm);
-    } else if (!pic.colors.empty()) {
-        colors.assign(pic.colors.begin(), pic.colors.end());
-    }
+    if (heat) colors = heat_colors(d, l.max_mm);
+    else if (!pic.colors.empty()) colors.assign(pic.colors.begin(), pic.colors.end());
     const double baseline = h - 40.0;
-    ViewPlacement front{0, (margin + wf * scale / 2 - cf * scale) * ss, baseline * ss, scale * ss};
-    front.center_x = (margin + wf * scale / 2 - cf * scale) * ss;
+    const ViewPlacement front{0, (margin + wf * scale / 2 - cf * scale) * ss, baseline * ss, scale * ss};
     draw_mesh(big, pic.positions, pic.triangles, colors, front);
-    ViewPlacement side{90, (front_w + margin + ws * scale / 2 - cs * scale) * ss, baseline * ss, scale * ss};
+    const ViewPlacement side{90, (front_w + margin + ws * scale / 2 - cs * scale) * ss, baseline * ss, scale * ss};
     draw_mesh(big, pic.positions, pic.triangles, colors, side);
     Image img = downsample(big, ss);
     const Rgb ink{0.15f, 0.15f, 0.15f};
@@ -252,8 +281,8 @@ Image render_body_views(const BodyPicture& pic) {
     draw_text(img, front_w / 2 - 30, h - 28, "front", ink, 2);
     draw_text(img, front_w + side_w / 2 - 40, h - 28, "left side", ink, 2);
     if (heat) {
-        draw_legend(img, front_w + side_w + 20, 70, 28, h - 180, max_mm);
-        draw_text(img, front_w + side_w + 12, 45, "distance", ink, 2);
+        draw_legend(img, l.legend_x, l.legend_y, l.legend_w, l.legend_h, l.max_mm);
+        draw_text(img, l.legend_x - 8, 45, pic.legend_title, ink, 2);
     }
     return img;
 }

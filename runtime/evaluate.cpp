@@ -7,6 +7,7 @@
 
 namespace pneuma::detail {
 void table_linear(const pn_baked& b, float s, uint32_t k, float* a, float* slope);
+void table_fit_linear(const pn_baked& b, float s, uint32_t k, float* a, float* slope);
 }
 
 using namespace pneuma::detail;
@@ -284,12 +285,12 @@ pn_result pn_evaluate_batch_dense(const pn_baked* b, const float* weights, uint3
 
 pn_result pn_collapse(const pn_baked* b, float s, uint32_t k, float* out_a, float* out_b, uint32_t count) {
     if (!b || !b->info || !out_a || !out_b) return PN_ERROR_NULL_ARGUMENT;
-    if (b->table->kind != PN_TABLE_CUBIC_S_LINEAR_V) return PN_ERROR_NOT_LINEAR;
     if (k > b->info->basis_count || k > kWeightChunk * 16) return PN_ERROR_INVALID_ARGUMENT;
     if (count < b->info->affected_count) return PN_ERROR_BUFFER_TOO_SMALL;
     if (isnan(s)) return PN_ERROR_BAD_VALUE;
     float a[1024], slope[1024];  // k <= basis_count <= 1024 (loader limit): 8 KiB of stack
-    table_linear(*b, s, k, a, slope);
+    if (b->table->kind == PN_TABLE_CUBIC_S_LINEAR_V) table_linear(*b, s, k, a, slope);  // exact
+    else table_fit_linear(*b, s, k, a, slope);  // least-squares line over the v range
     pn_result r = pn_evaluate_sparse(b, a, k, 0, out_a, 12, count);
     if (r == PN_OK) r = pn_evaluate_sparse(b, slope, k, 0, out_b, 12, count);
     return r;

@@ -72,6 +72,38 @@ void table_linear(const pn_baked& b, float s, uint32_t k, float* a, float* slope
     }
 }
 
+// Least-squares line a_m + v slope_m through w_m(s, v) over the table's v range [v_min, v_max]
+// of a BICUBIC table, for a fixed s: minimises the integral of (w_m(s, v) - a_m - v slope_m)^2
+// over v. Each w_m is a cubic in v on every knot interval, so 3-point Gauss-Legendre per
+// interval integrates w and v w exactly (degree <= 4). With vc the range centre and L its length:
+// slope = (integral of (v - vc) w) / (L^3 / 12), a = (integral of w) / L - slope vc. Because the
+// delta is linear in the weights, the same line is the least-squares fit of every vertex's delta.
+void table_fit_linear(const pn_baked& b, float s, uint32_t k, float* a, float* slope) {
+    const pn_weight_table_header& t = *b.table;
+    const Cubic cs = cubic_at(s, t.s_min, t.s_max, t.s_knots);
+    const uint32_t M = t.basis_count, n = t.v_knots;
+    for (uint32_t m = 0; m < k; ++m) a[m] = slope[m] = 0.f;
+    const double lo = t.v_min, hi = t.v_max, L = hi - lo, vc = 0.5 * (lo + hi), h = L / (n - 1);
+    static const double node[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+    static const double weight[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
+    for (uint32_t i = 0; i + 1 < n; ++i)
+        for (int q = 0; q < 3; ++q) {
+            const double v = lo + h * (i + 0.5 * (1.0 + node[q])), wq = 0.5 * h * weight[q];
+            const Cubic cv = cubic_at((float)v, t.v_min, t.v_max, n);
+            for (uint32_t m = 0; m < k; ++m) {
+                float w = 0;
+                for (int x = 0; x < 4; ++x)
+                    for (int y = 0; y < 4; ++y) w += cs.c[x] * cv.c[y] * b.table_data[((size_t)cs.idx[x] * n + cv.idx[y]) * M + m];
+                a[m] += (float)(wq * w);
+                slope[m] += (float)(wq * (v - vc) * w);
+            }
+        }
+    for (uint32_t m = 0; m < k; ++m) {
+        slope[m] = (float)(slope[m] / (L * L * L / 12.0));
+        a[m] = (float)(a[m] / L - slope[m] * vc);
+    }
+}
+
 }  // namespace pneuma::detail
 
 extern "C" {

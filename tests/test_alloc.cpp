@@ -42,6 +42,19 @@ TEST_CASE("per-frame calls allocate nothing") {
         CHECK(scope.stop() == 0);
     }
     pn_set_isa(PN_ISA_AUTO);
+    {  // the collapse of a bicubic table (least-squares fit over v) allocates nothing either
+        Asset bc;
+        pneuma::baker::SyntheticAssetOptions ob;
+        ob.vertex_count = 1000;
+        ob.v_knots = 7;
+        REQUIRE(build(bc, ob));
+        REQUIRE(bc.baked.table->kind == PN_TABLE_BICUBIC);
+        const uint32_t Mb = pn_baked_basis_count(&bc.baked), Ab = pn_baked_affected_count(&bc.baked);
+        std::vector<float> ba(size_t(Ab) * 3), bb(ba.size());
+        AllocationScope scope;
+        for (int frame = 0; frame < 10; ++frame) CHECK(pn_collapse(&bc.baked, 0.1f * frame, Mb, ba.data(), bb.data(), Ab) == PN_OK);
+        CHECK(scope.stop() == 0);
+    }
     // the hook itself works (guards against a silently dead counter)
     AllocationScope probe;
     // Direct calls: a new-expression may be elided by the optimizer (clang does), these may not.

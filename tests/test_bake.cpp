@@ -20,6 +20,14 @@
 #include "pneuma/baker/preview.hpp"
 #include "pneuma/pneuma.h"
 
+#define STB_IMAGE_STATIC
+#define STB_IMAGE_IMPLEMENTATION
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wsign-compare"
+#include <stb/stb_image.h>
+#pragma GCC diagnostic pop
+
 using namespace pneuma::baker;
 namespace fs = std::filesystem;
 
@@ -554,13 +562,20 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         const auto j = nlohmann::json::parse(text.begin(), text.end());
         CHECK(j["meshes"][0]["primitives"][0]["targets"].size() == 2);
         CHECK(j["meshes"][0]["extras"]["targetNames"][1] == "breath_per_litre");
-        // Collapsing needs a linear-in-v table.
+        CHECK(r.report.collapse_error_mm < 1e-3);  // exact up to float rounding
+        // A bicubic table collapses to its least-squares line over v; the report names the error.
         BakeOptions ob;
         ob.table = TableChoice::Bicubic;
-        outs.gltf = (dir / "refused.gltf").string();
-        const Status s = bake_to_files(m, obj, {}, ob, outs, {}, r);
-        CHECK(!s);
-        CHECK(!fs::exists(outs.gltf));
+        outs.pnb = (dir / "template_bicubic.pnb").string();
+        outs.gltf = (dir / "template_collapsed_bicubic.gltf").string();
+        REQUIRE(bake_to_files(m, obj, {}, ob, outs, {}, r));
+        CHECK(r.report.table == "bicubic");
+        const std::vector<uint8_t> text2 = read_all(outs.gltf);
+        const auto j2 = nlohmann::json::parse(text2.begin(), text2.end());
+        CHECK(j2["meshes"][0]["primitives"][0]["targets"].size() == 2);
+        bool noted = false;
+        for (const std::string& n : r.report.notes) noted = noted || n.find("collapsed morph targets at s = 0.30") != std::string::npos;
+        CHECK(noted);
     }
     SUBCASE("a skinned real character keeps its hierarchy and skin (skipped without ../shared/data)") {
         const fs::path src = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data" / "characters" / "CesiumMan.glb";
@@ -589,6 +604,118 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         po.v = 2.f;
         REQUIRE(preview_to_file(outs.pnb, src.string(), (dir / "cesium_preview.glb").string(), po));
     }
+}
+
+TEST_CASE("bake: report heat maps come from the synth renderer, the legend's top label is the reported maximum") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const std::string obj = tmp_path("heat.obj"), rep = tmp_path("heat_report");
+    REQUIRE(write_file_atomic(obj, obj_text(body.vertices, body.triangles, 1.0, false)));
+    BakeOutputs outs;
+    outs.pnb = tmp_path("heat.pnb");
+    outs.report_json = rep + ".json", outs.heatmap_prefix = rep;
+    BakeResult r;
+    REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+    const std::vector<uint8_t> js = read_all(rep + ".json");
+    const auto j = nlohmann::json::parse(js.begin(), js.end());
+    const double max_mm = j["heatmaps"]["max_mm"].get<double>(), v_l = j["heatmaps"]["v_l"].get<double>();
+    CHECK(v_l == doctest::Approx(3.0));
+    // One scale for both pictures: the largest displacement at maximum inhale, which the report's
+    // maximum over s at v = 3 L (same asset, same evaluation) covers.
+    CHECK(max_mm > 1.0);
+    CHECK(max_mm <= j["fidelity"]["max_displacement_mm"].get<double>() + 1e-3);
+    Character c;
+    REQUIRE(import_character(obj, {}, c));
+    Loaded l;
+    load(r.pnb, l);
+    float smin, smax, vmin, vmax;
+    pn_baked_ranges(&l.b, &smin, &smax, &vmin, &vmax);
+    for (const char* kind : {"_chest.png", "_stomach.png"}) {
+        CAPTURE(kind);
+        const std::vector<uint8_t> png = read_all(rep + kind);
+        int w = 0, h = 0, comp = 0;
+        unsigned char* px = stbi_load_from_memory(png.data(), (int)png.size(), &w, &h, &comp, 3);
+        REQUIRE(px != nullptr);
+        const std::vector<uint8_t> img(px, px + size_t(w) * h * 3);
+        stbi_image_free(px);
+        // The layout of the synth renderer's picture of this character at this breath.
+        const std::vector<float> d = runtime_delta(l.b, kind[1] == 'c' ? smax : smin, vmax);
+        BodyViewsLayout lay;
+        (void)heatmap_image(c, d, (float)max_mm, "", 640, &lay);
+        CHECK(w == lay.width);
+        CHECK(h == 640);
+        CHECK(lay.legend_w > 0);
+        CHECK(lay.max_mm == doctest::Approx(max_mm));
+        auto at = [&](const std::vector<uint8_t>& im, int x, int y) { return &im[(size_t(y) * w + x) * 3]; };
+        // The bar runs from red (top, max) to blue (bottom, 0 mm).
+        const Rgb top = heat_color(1.0), bottom = heat_color(0.0);
+        const uint8_t* pt = at(img, lay.legend_x + lay.legend_w / 2, lay.legend_y);
+        const uint8_t* pb = at(img, lay.legend_x + lay.legend_w / 2, lay.legend_y + lay.legend_h - 1);
+        CHECK(std::abs(pt[0] - std::lround(top.r * 255)) <= 1);
+        CHECK(std::abs(pt[2] - std::lround(top.b * 255)) <= 1);
+        CHECK(std::abs(pb[0] - std::lround(bottom.r * 255)) <= 1);
+        CHECK(std::abs(pb[2] - std::lround(bottom.b * 255)) <= 1);
+        // The top label's pixels are exactly the text of the reported maximum, and not of another value.
+        const std::vector<std::string> labels = legend_labels(max_mm);
+        char expect[32];
+        std::snprintf(expect, sizeof expect, max_mm < 10 ? "%.1f mm" : "%.0f mm", max_mm);
+        CHECK(labels.back() == expect);
+        auto strip_matches = [&](const std::string& label) {
+            Image ref(w, h, {1, 1, 1});
+            draw_text(ref, lay.legend_x + lay.legend_w + 10, lay.legend_y - 6, label, {0.15f, 0.15f, 0.15f}, 2);
+            for (int y = lay.legend_y - 6; y < lay.legend_y + 10; ++y)
+                for (int x = lay.legend_x + lay.legend_w + 8; x < w; ++x)
+                    if (std::memcmp(at(img, x, y), at(ref.rgb, x, y), 3) != 0) return false;
+            return true;
+        };
+        CHECK(strip_matches(labels.back()));
+        CHECK(!strip_matches(legend_labels(max_mm + 1.0).back()));
+        fs::remove(rep + kind);
+    }
+    for (const std::string& f : {obj, outs.pnb, outs.report_json}) fs::remove(f);
+}
+
+TEST_CASE("bake: collapse of a bicubic bake (A + v B) stays within the reported collapse error") {
+    const BreathingModelView m = make_synthetic_model();
+    const Character c = character_from_vertices("template", m.vertices, m.triangles);
+    BakeOptions o;
+    o.table = TableChoice::Bicubic;
+    BakeResult r;
+    REQUIRE(bake_character(m, c, o, {}, r));
+    REQUIRE(r.report.table == "bicubic");
+    Loaded l;
+    load(r.pnb, l);
+    const uint32_t M = pn_baked_basis_count(&l.b), A = pn_baked_affected_count(&l.b);
+    float smin, smax, vmin, vmax;
+    pn_baked_ranges(&l.b, &smin, &smax, &vmin, &vmax);
+    std::vector<float> ca(size_t(A) * 3), cb(ca.size()), d(ca.size()), w(M);
+    double worst = 0, peak = 0;
+    for (float s : {0.f, 0.25f, 0.5f, 0.75f, 1.f}) {
+        REQUIRE(pn_collapse(&l.b, s, M, ca.data(), cb.data(), A) == PN_OK);
+        for (int i = 0; i < 23; ++i) {  // v off the report's grid of 65
+            const float v = vmin + (vmax - vmin) * (0.013f + 0.974f * i / 22.f);
+            pn_weights(&l.b, s, v, w.data(), M);
+            REQUIRE(pn_evaluate_sparse(&l.b, w.data(), M, 0, d.data(), 12, A) == PN_OK);
+            for (uint32_t x = 0; x < A; ++x) {
+                double e2 = 0, d2 = 0;
+                for (int k = 0; k < 3; ++k) {
+                    const double e = d[x * 3 + k] - (ca[x * 3 + k] + (double)v * cb[x * 3 + k]);
+                    e2 += e * e, d2 += (double)d[x * 3 + k] * d[x * 3 + k];
+                }
+                worst = std::max(worst, std::sqrt(e2) * 1e3), peak = std::max(peak, std::sqrt(d2) * 1e3);
+            }
+        }
+    }
+    MESSAGE("bicubic collapse: reported " << r.report.collapse_error_mm << " mm, measured " << worst << " mm off the grid, of "
+                                          << peak << " mm of motion");
+    CHECK(r.report.collapse_error_mm > 0);
+    CHECK(worst <= r.report.collapse_error_mm * 1.02 + 1e-4);
+    CHECK(r.report.collapse_error_mm < 0.25 * peak);  // a line through the breath, not noise
+    const std::string json = r.report.json();
+    CHECK(json.find("\"collapse_error_mm\"") != std::string::npos);
+    CHECK(r.report.text().find("collapse (pn_collapse, A + v B): max error") != std::string::npos);
 }
 
 namespace {

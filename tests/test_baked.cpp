@@ -106,8 +106,69 @@ TEST_CASE("bicubic table: knots exact, smooth between") {
             for (uint32_t i = 0; i < M; ++i)
                 CHECK(w[i] == doctest::Approx(a.raw.table[(size_t(k) * a.raw.v_knots + j) * M + a.stats.basis_order[i]]).epsilon(1e-4));
         }
-    std::vector<float> A(size_t(pn_baked_affected_count(&a.baked)) * 3), B(A.size());
-    CHECK(pn_collapse(&a.baked, 0.5f, M, A.data(), B.data(), pn_baked_affected_count(&a.baked)) == PN_ERROR_NOT_LINEAR);
+}
+
+TEST_CASE("bicubic table: collapse is the least-squares line over the v range, exact for a table linear in v") {
+    Asset a;
+    SyntheticAssetOptions o;
+    o.vertex_count = 300;
+    o.v_knots = 5;
+    REQUIRE(build(a, o));
+    REQUIRE(a.baked.table->kind == PN_TABLE_BICUBIC);
+    const uint32_t M = pn_baked_basis_count(&a.baked), A = pn_baked_affected_count(&a.baked);
+    std::vector<float> ca(size_t(A) * 3), cb(ca.size()), d(ca.size()), w(M);
+    for (float s : {0.f, 0.37f, 1.f}) {
+        CAPTURE(s);
+        REQUIRE(pn_collapse(&a.baked, s, M, ca.data(), cb.data(), A) == PN_OK);
+        // Least squares: the residual r(v) = delta(s, v) - (A + v B) is orthogonal to 1 and to
+        // v - vc over [v_min, v_max] (midpoint rule, 4000 samples), and the line beats others.
+        const int n = 4000;
+        const double lo = a.raw.v_min, hi = a.raw.v_max, vc = 0.5 * (lo + hi);
+        std::vector<double> r0(ca.size(), 0.0), r1(ca.size(), 0.0), e_fit(ca.size(), 0.0), e_other(ca.size(), 0.0);
+        double peak = 0;
+        for (int i = 0; i < n; ++i) {
+            const double v = lo + (hi - lo) * (i + 0.5) / n;
+            REQUIRE(pn_weights(&a.baked, s, (float)v, w.data(), M) == PN_OK);
+            REQUIRE(pn_evaluate_sparse(&a.baked, w.data(), M, 0, d.data(), 12, A) == PN_OK);
+            for (size_t x = 0; x < d.size(); ++x) {
+                const double r = d[x] - (ca[x] + v * cb[x]);
+                r0[x] += r / n, r1[x] += r * (v - vc) / n;
+                e_fit[x] += r * r;
+                const double r2 = d[x] - (1.02 * ca[x] + v * 0.98 * cb[x]);
+                e_other[x] += r2 * r2;
+                peak = std::max(peak, std::fabs((double)d[x]));
+            }
+        }
+        REQUIRE(peak > 1e-4);
+        for (size_t x = 0; x < d.size(); ++x) {
+            CHECK(std::fabs(r0[x]) <= 2e-5 * peak);
+            CHECK(std::fabs(r1[x]) <= 2e-5 * peak);
+            CHECK(e_fit[x] <= e_other[x] * (1 + 1e-6) + 1e-18);
+        }
+    }
+    // A bicubic table whose knot values are linear in v: Catmull-Rom reproduces lines, so the
+    // collapse equals the evaluation at every v in the range.
+    const uint32_t S = a.raw.s_knots, V = a.raw.v_knots, Mm = (uint32_t)a.raw.bases.size();
+    for (uint32_t k = 0; k < S; ++k)
+        for (uint32_t j = 0; j < V; ++j)
+            for (uint32_t m = 0; m < Mm; ++m) {
+                const float v = a.raw.v_min + (a.raw.v_max - a.raw.v_min) * j / (V - 1);
+                a.raw.table[(size_t(k) * V + j) * Mm + m] = 0.3f * std::sin(1.f + k + 2.f * m) + v * 0.2f * std::cos(0.5f * k + m);
+            }
+    std::vector<uint8_t> bytes;
+    REQUIRE(pneuma::baker::write_baked(a.raw, {}, bytes, &a.stats));
+    a.bytes = pneuma::baker::AlignedBytes(bytes.data(), bytes.size());
+    REQUIRE(pn_baked_load(a.bytes.data(), a.bytes.size(), &a.baked) == PN_OK);
+    const uint32_t A2 = pn_baked_affected_count(&a.baked);
+    ca.resize(size_t(A2) * 3), cb.resize(ca.size()), d.resize(ca.size());
+    std::vector<float> dc(ca.size());
+    REQUIRE(pn_collapse(&a.baked, 0.6f, M, ca.data(), cb.data(), A2) == PN_OK);
+    for (float v : {-0.7f, 2.3f}) {
+        REQUIRE(pn_weights(&a.baked, 0.6f, v, w.data(), M) == PN_OK);
+        REQUIRE(pn_evaluate_sparse(&a.baked, w.data(), M, 0, d.data(), 12, A2) == PN_OK);
+        pn_evaluate_collapsed(ca.data(), cb.data(), v, dc.data(), dc.size());
+        for (size_t x = 0; x < d.size(); ++x) CHECK(dc[x] == doctest::Approx(d[x]).epsilon(1e-4).scale(1e-3));
+    }
 }
 
 TEST_CASE("dense with rest positions, sparse, first-K, collapse and batch agree") {

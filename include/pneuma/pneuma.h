@@ -43,7 +43,7 @@ typedef enum pn_result {
     PN_ERROR_MISALIGNED,          /* the caller's bytes are not 16-byte aligned */
     PN_ERROR_BUFFER_TOO_SMALL,    /* an output buffer's count is below the size query */
     PN_ERROR_INVALID_ARGUMENT,    /* an argument is out of range (count, stride, K) */
-    PN_ERROR_NOT_LINEAR,          /* collapse needs a table linear in v */
+    PN_ERROR_NOT_LINEAR,          /* reserved: no longer returned (pn_collapse fits bicubic tables) */
     PN_ERROR_COUNT_
 } pn_result;
 
@@ -167,8 +167,11 @@ pn_result pn_evaluate_batch_dense(const pn_baked* b, const float* weights, uint3
                                   float* out, size_t out_stride, size_t npc_stride);
 
 /* Collapse for a fixed s: sparse A and B (affected_count float3 each, packed) such that the
- * delta at volume v is A + v * B, for engines that keep two morph targets. Needs a
- * PN_TABLE_CUBIC_S_LINEAR_V table. count >= affected_count. */
+ * delta at volume v is A + v * B, for engines that keep two morph targets. count >=
+ * affected_count. PN_TABLE_CUBIC_S_LINEAR_V: exact over the v range (the table is linear in v).
+ * PN_TABLE_BICUBIC: the least-squares line through the table's delta over [v_min, v_max] for
+ * this s (per vertex, integrated over v); its error is the bake report's collapse_error_mm
+ * (docs/runtime.md). Outside the v range A + v B extrapolates, where pn_weights clamps. */
 pn_result pn_collapse(const pn_baked* b, float s, uint32_t k, float* out_a, float* out_b, uint32_t count);
 
 /* out[i] = a[i] + v * b[i] for `float_count` floats (evaluates a collapsed pair). */

@@ -19,6 +19,7 @@
 #include "pneuma/baker/baked_writer.hpp"
 #include "pneuma/baker/character.hpp"
 #include "pneuma/baker/gltf_export.hpp"
+#include "pneuma/baker/render.hpp"
 #include "pneuma/baker/status.hpp"
 
 namespace pneuma::baker {
@@ -121,6 +122,14 @@ struct BakeReport {
     double max_roughness_mm = 0;            // max |d_i - mean of neighbours| at (s, v_max), welded neighbours
     double max_displacement_mm = 0;         // at (s, v_max), over s
     double fit_rms_mm = 0;                  // fitted template torso to character surface
+    // pn_collapse (two morph targets A(s) + v B(s)): the largest |delta(s, v) - A(s) - v B(s)|
+    // over s in {0, 0.25, 0.5, 0.75, 1} and 65 v across the table's v range. 0 for a
+    // linear-in-v table (exact); for a bicubic table the error of its least-squares line.
+    double collapse_error_mm = 0;
+    // Heat maps (bake_to_files with a heatmap_prefix): the volume v (L) they show (maximum
+    // inhale, the table's v_max) and the top of their common colour scale, the largest
+    // displacement in either picture (mm): the legend's highest label.
+    double heatmap_v_l = 0, heatmap_max_mm = 0;
     // How much the calibration changed the model's own weights (|v| >= 0.5 L): the range of the
     // volume scale applied to the model's direction dw/dv (1 = the model already gives v), and
     // the largest share of the chest-share correction in the calibrated weights (0..1).
@@ -171,11 +180,20 @@ struct BakeOutputs {
 Status bake_to_files(const BreathingModelView& model, const std::string& character_path, const ImportOptions& import_options,
                      const BakeOptions& options, const BakeOutputs& outputs, const Progress& progress, BakeResult& out);
 
-// Heat map PNG of the character (orthographic front and side views, depth buffered) coloured by
-// |delta| per vertex from 0 (blue) to max_mm (red; 0 = the largest), with a colour bar on the
-// left. Written through write_file_atomic.
+// Heat map picture of the character deformed by `delta` (V x 3, metres): the synth issue's
+// renderer (render.hpp, render_body_views: front and left-side views, z-buffered, shaded),
+// coloured by |delta| per vertex from 0 mm (blue) to max_mm (red; 0 = the largest), with a
+// colour legend labelled in mm (legend_labels). The character is shifted so its lowest point
+// stands at y = 0. `layout`, when given, receives where the legend went.
+Image heatmap_image(const Character& c, const std::vector<float>& delta, float max_mm, const std::string& title, int height,
+                    BodyViewsLayout* layout = nullptr);
+// heatmap_image written as PNG through write_file_atomic.
 Status write_heatmap_png(const std::string& path, const Character& c, const std::vector<float>& delta, float max_mm = 0.f,
-                         int height = 512);
+                         const std::string& title = "", int height = 640);
+
+// The largest |delta(s, v) - (A(s) + v B(s))| in mm of pn_collapse at this s, over v_samples v
+// evenly across the table's v range (0 up to float rounding for a linear-in-v table).
+double baked_collapse_error_mm(const pn_baked& b, float s, uint32_t v_samples = 65);
 
 // Reads a breathing clip as CSV lines "time_s,s,v" ('#' comments, optional header line).
 Status load_breath_csv(const std::string& path, std::vector<BreathSample>& out);

@@ -52,7 +52,12 @@ std::vector<double> distances_mm(std::span<const Vec3> a, std::span<const Vec3> 
 // Text in a simple vector font (stb_easy_font), `scale` pixels per font unit (~7 units tall).
 void draw_text(Image& image, int x, int y, const std::string& text, Rgb color, int scale = 2);
 
-// A vertical colour bar from 0 mm (bottom, blue) to max_mm (top, red) with labelled ticks.
+// The legend's tick labels from 0 mm (first) to max_mm (last), evenly spaced, as drawn by
+// draw_legend ("%.1f mm" below 10 mm, "%.0f mm" from there; e.g. "0.0 mm", ..., "8.4 mm").
+std::vector<std::string> legend_labels(double max_mm);
+
+// A vertical colour bar from 0 mm (bottom, blue) to max_mm (top, red) with labelled ticks
+// (legend_labels), each label drawn at (x + width + 10, tick y - 6).
 void draw_legend(Image& image, int x, int y, int width, int height, double max_mm);
 
 // Encodes the image as PNG and writes it crash-safely (temporary file + rename).
@@ -72,8 +77,20 @@ struct BodyPicture {
     double max_mm = 0;                // heat scale; 0 = the largest distance
     std::span<const Rgb> colors;      // per-vertex colours instead of skin (no heat map)
     int height_px = 720;
+    std::string legend_title = "distance";  // above the legend (heat maps)
 };
 Image render_body_views(const BodyPicture& picture);
+
+// Where render_body_views puts things: the image size, and for heat maps the legend bar
+// (draw_legend's x, y, width, height) and the heat scale it is labelled with (max_mm, or the
+// largest distance when that is 0).
+struct BodyViewsLayout {
+    int width = 0, height = 0;
+    int front_w = 0, side_w = 0;
+    int legend_x = 0, legend_y = 0, legend_w = 0, legend_h = 0;  // legend_w = 0: no legend
+    double max_mm = 0;
+};
+BodyViewsLayout body_views_layout(const BodyPicture& picture);
 
 // Several bodies side by side (front views), each with a caption, on one image.
 Image render_lineup(const std::vector<std::span<const Vec3>>& bodies, std::span<const Triangle> triangles,
