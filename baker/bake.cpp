@@ -388,6 +388,7 @@ std::string BakeReport::json() const {
                      {"max_roughness_mm", max_roughness_mm},
                      {"max_displacement_mm", max_displacement_mm},
                      {"fit_rms_mm", fit_rms_mm},
+                     {"limb_fit_rms_mm", limb_fit_rms_mm},
                      {"collapse_error_mm", collapse_error_mm}};
     j["heatmaps"] = {{"v_l", heatmap_v_l}, {"max_mm", heatmap_max_mm}};
     j["calibration"] = {{"scale_min", calibration_scale_min}, {"scale_max", calibration_scale_max}, {"correction", calibration_correction}};
@@ -406,13 +407,13 @@ std::string BakeReport::text() const {
                   "  chest share:   max error %.4f (|v| >= 0.5 L)\n"
                   "  hands, feet, head: max motion %.4f mm\n"
                   "  smoothness: max |delta - mean of neighbours| %.4f mm at v_max (max displacement %.2f mm)\n"
-                  "  fit of the template torso: rms %.2f mm\n"
+                  "  fit of the template torso: rms %.2f mm, limbs: rms %.2f mm\n"
                   "  collapse (pn_collapse, A + v B): max error %.3f mm\n"
                   "  calibration: model weights scaled by %.3g..%.3g, chest correction up to %.0f%% of the weights\n",
                   model.c_str(), character.c_str(), path.c_str(), alignment.c_str(), joint_convention.c_str(), measurement.c_str(),
                   table.c_str(), vertex_count, affected_count, basis_count, pose_joints, storage == PN_STORAGE_INT16 ? "int16" : "float32",
                   max_quantization_error_m * 1e3, rest_volume_l, max_volume_error * 100, max_chest_share_error, max_extremity_motion_mm,
-                  max_roughness_mm, max_displacement_mm, fit_rms_mm, collapse_error_mm, calibration_scale_min, calibration_scale_max,
+                  max_roughness_mm, max_displacement_mm, fit_rms_mm, limb_fit_rms_mm, collapse_error_mm, calibration_scale_min, calibration_scale_max,
                   calibration_correction * 100);
     std::string s = b;
     if (heatmap_max_mm > 0) {
@@ -582,6 +583,132 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                 if (h.triangle >= 0) cls[v] = tpl_tclass[h.triangle];
             }
         }
+        // Non-rigid limb fit, step 1: per-limb segment alignment (twice; shape-based classes are
+        // redone against the aligned template in between).
+        if (o.fit_limbs) {
+            const int rounds = by_skin ? 1 : 2;
+            uint32_t aligned = 0;
+            std::string skipped;
+            for (int round = 0; round < rounds; ++round) {
+                aligned = 0, skipped.clear();
+                for (int limb = 0; limb < 4; ++limb) {  // left arm, right arm, left leg, right leg
+                    const bool arm = limb < 2, left = (limb % 2) == 0;
+                    const uint8_t body = (uint8_t)(arm ? BodyClass::Arm : BodyClass::Leg), tip = (uint8_t)(arm ? BodyClass::Hand : BodyClass::Foot);
+                    const char* lname = limb == 0 ? "left arm" : limb == 1 ? "right arm" : limb == 2 ? "left leg" : "right leg";
+                    // Root -> tip segment of one limb (its arm or leg vertices with the hand or
+                    // foot): the principal axis of their positions, pointing outwards and down
+                    // for arms and down for legs; root and tip = centroids of the proximal and
+                    // distal tenths along it. Needs no hand or foot class (an A-pose arm that the
+                    // first round classified only near the shoulder still gives its direction).
+                    auto segment = [&](const std::vector<float>& x, size_t n, const std::vector<uint8_t>& c, double root[3], double end[3]) {
+                        double mu[3] = {0, 0, 0};
+                        size_t nl = 0;
+                        auto in = [&](size_t v) { return (x[v * 3] > cc[0]) == left && (c[v] == body || c[v] == tip); };
+                        for (size_t v = 0; v < n; ++v)
+                            if (in(v)) {
+                                for (int k = 0; k < 3; ++k) mu[k] += x[v * 3 + k];
+                                ++nl;
+                            }
+                        if (nl < 12) return false;
+                        for (int k = 0; k < 3; ++k) mu[k] /= nl;
+                        double C[9] = {0};
+                        for (size_t v = 0; v < n; ++v)
+                            if (in(v))
+                                for (int i = 0; i < 3; ++i)
+                                    for (int j = 0; j < 3; ++j) C[i * 3 + j] += (x[v * 3 + i] - mu[i]) * (x[v * 3 + j] - mu[j]);
+                        double dir[3] = {arm ? (left ? 1.0 : -1.0) : 0.0, -1.0, 0.0};
+                        for (int it = 0; it < 60; ++it) {  // power iteration
+                            double q[3], len = 0;
+                            for (int i = 0; i < 3; ++i) q[i] = C[i * 3] * dir[0] + C[i * 3 + 1] * dir[1] + C[i * 3 + 2] * dir[2], len += q[i] * q[i];
+                            len = std::sqrt(len);
+                            if (len < 1e-12) return false;
+                            for (int i = 0; i < 3; ++i) dir[i] = q[i] / len;
+                        }
+                        const double ref[3] = {arm ? (left ? 1.0 : -1.0) : 0.0, -1.0, 0.0};
+                        if (dir[0] * ref[0] + dir[1] * ref[1] + dir[2] * ref[2] < 0)
+                            for (double& d : dir) d = -d;
+                        double tmin = INFINITY, tmax = -INFINITY;
+                        auto proj = [&](size_t v) { return (x[v * 3] - mu[0]) * dir[0] + (x[v * 3 + 1] - mu[1]) * dir[1] + (x[v * 3 + 2] - mu[2]) * dir[2]; };
+                        for (size_t v = 0; v < n; ++v)
+                            if (in(v)) tmin = std::min(tmin, proj(v)), tmax = std::max(tmax, proj(v));
+                        double rs[3] = {0, 0, 0}, es[3] = {0, 0, 0};
+                        size_t nr = 0, ne = 0;
+                        for (size_t v = 0; v < n; ++v) {
+                            if (!in(v)) continue;
+                            const double t = proj(v);
+                            if (t <= tmin + 0.1 * (tmax - tmin)) {
+                                for (int k = 0; k < 3; ++k) rs[k] += x[v * 3 + k];
+                                ++nr;
+                            }
+                            if (t >= tmax - 0.1 * (tmax - tmin)) {
+                                for (int k = 0; k < 3; ++k) es[k] += x[v * 3 + k];
+                                ++ne;
+                            }
+                        }
+                        if (!nr || !ne) return false;
+                        for (int k = 0; k < 3; ++k) root[k] = rs[k] / nr, end[k] = es[k] / ne;
+                        return tmax - tmin > 1e-3;
+                    };
+                    double rt[3], et[3], rc[3], ec[3];
+                    if (!segment(S.x, TV, tpl_vclass, rt, et) || !segment(ch.positions, N, cls, rc, ec)) {
+                        skipped += std::string(skipped.empty() ? "" : ", ") + lname;
+                        continue;
+                    }
+                    double ut[3], uc[3], lt = 0, lc2 = 0;
+                    for (int k = 0; k < 3; ++k) ut[k] = et[k] - rt[k], uc[k] = ec[k] - rc[k], lt += ut[k] * ut[k], lc2 += uc[k] * uc[k];
+                    lt = std::sqrt(lt), lc2 = std::sqrt(lc2);
+                    for (int k = 0; k < 3; ++k) ut[k] /= lt, uc[k] /= lc2;
+                    // Rotation taking ut to uc (Rodrigues), stretch along the axis.
+                    const double ax[3] = {ut[1] * uc[2] - ut[2] * uc[1], ut[2] * uc[0] - ut[0] * uc[2], ut[0] * uc[1] - ut[1] * uc[0]};
+                    const double cs = ut[0] * uc[0] + ut[1] * uc[1] + ut[2] * uc[2], sn = std::sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+                    if (cs < 0) {  // more than 90 degrees apart: classes too unreliable to turn a limb
+                        skipped += std::string(skipped.empty() ? "" : ", ") + lname;
+                        continue;
+                    }
+                    double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+                    if (sn > 1e-9) {
+                        const double k[3] = {ax[0] / sn, ax[1] / sn, ax[2] / sn};
+                        const double K[9] = {0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0};
+                        double K2[9];
+                        for (int i = 0; i < 3; ++i)
+                            for (int j = 0; j < 3; ++j) K2[i * 3 + j] = K[i * 3] * K[j] + K[i * 3 + 1] * K[3 + j] + K[i * 3 + 2] * K[6 + j];
+                        for (int i = 0; i < 9; ++i) R[i] += sn * K[i] + (1 - cs) * K2[i];
+                    }
+                    // Length only once the classes are final (the first shape round may see only part of a limb).
+                    const double stretch = round + 1 == rounds ? std::clamp(lc2 / lt, 0.5, 2.0) : 1.0;
+                    for (size_t v = 0; v < TV; ++v) {
+                        if ((S.x[v * 3] > cc[0]) != left || (tpl_vclass[v] != body && tpl_vclass[v] != tip)) continue;
+                        double y[3], t = 0;
+                        for (int k = 0; k < 3; ++k) y[k] = S.x[v * 3 + k] - rt[k], t += y[k] * ut[k];
+                        // Blend from the root (kept where it joins the torso) to the full turn.
+                        const double f = std::clamp((t / lt + 0.05) / 0.3, 0.0, 1.0), w = f * f * (3 - 2 * f);
+                        double q[3];
+                        for (int k = 0; k < 3; ++k) q[k] = y[k] + (stretch - 1) * t * ut[k];
+                        for (int i = 0; i < 3; ++i) {
+                            const double full = rc[i] + R[i * 3] * q[0] + R[i * 3 + 1] * q[1] + R[i * 3 + 2] * q[2];
+                            S.x[v * 3 + i] = (float)(S.x[v * 3 + i] + w * (full - S.x[v * 3 + i]));
+                        }
+                        for (uint32_t m = 0; m < M; ++m) {
+                            float* d = &S.d[m][v * 3];
+                            const double r0 = R[0] * d[0] + R[1] * d[1] + R[2] * d[2], r1 = R[3] * d[0] + R[4] * d[1] + R[5] * d[2],
+                                         r2 = R[6] * d[0] + R[7] * d[1] + R[8] * d[2];
+                            d[0] = (float)(d[0] + w * (r0 - d[0])), d[1] = (float)(d[1] + w * (r1 - d[1])), d[2] = (float)(d[2] + w * (r2 - d[2]));
+                        }
+                    }
+                    ++aligned;
+                }
+                if (!by_skin) {  // shape-based classes against the aligned template
+                    TriangleGrid all;
+                    all.build(&S.x, &S.tri, {});
+                    for (uint32_t v = 0; v < N; ++v) {
+                        const ClosestHit h = all.closest(&ch.positions[size_t(v) * 3]);
+                        if (h.triangle >= 0) cls[v] = tpl_tclass[h.triangle];
+                    }
+                }
+            }
+            rep.notes.push_back("limbs: " + itos(aligned) + " of 4 aligned to the character's segments" +
+                                (skipped.empty() ? std::string() : " (not aligned: " + skipped + ")"));
+        }
         if (cancelled(0.2f, "fit")) return Status::error(at + "cancelled");
 
         // Non-rigid fit of the template's torso: move each torso vertex to the character's torso
@@ -605,15 +732,33 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
         std::vector<uint32_t> fit_vertices;
         for (size_t v = 0; v < TV; ++v)
             if (tpl_vclass[v] == (uint8_t)BodyClass::Torso) fit_vertices.push_back((uint32_t)v);
+        const size_t torso_fit_count = fit_vertices.size();
+        // Limbs join the fit, each class against the character's triangles of that class.
+        std::vector<uint32_t> ch_arm, ch_leg;
+        if (o.fit_limbs)
+            for (uint32_t t = 0; t < ch.triangle_count(); ++t) {
+                int na = 0, nl = 0;
+                for (int k = 0; k < 3; ++k) na += cls[ch.indices[t * 3 + k]] == (uint8_t)BodyClass::Arm, nl += cls[ch.indices[t * 3 + k]] == (uint8_t)BodyClass::Leg;
+                if (na >= 2) ch_arm.push_back(t);
+                if (nl >= 2) ch_leg.push_back(t);
+            }
+        for (size_t v = 0; v < TV; ++v)
+            if ((tpl_vclass[v] == (uint8_t)BodyClass::Arm && !ch_arm.empty()) || (tpl_vclass[v] == (uint8_t)BodyClass::Leg && !ch_leg.empty()))
+                fit_vertices.push_back((uint32_t)v);
         const double max_move = 0.15 * ch_h;
         if (!ch_torso.empty() && o.fit_iterations > 0) {
-            TriangleGrid g;
+            TriangleGrid g, ga, gl;
             g.build(&ch.positions, &ch.indices, ch_torso);
+            if (!ch_arm.empty()) ga.build(&ch.positions, &ch.indices, ch_arm);
+            if (!ch_leg.empty()) gl.build(&ch.positions, &ch.indices, ch_leg);
+            auto grid_of = [&](uint32_t v) -> const TriangleGrid& {
+                return tpl_vclass[v] == (uint8_t)BodyClass::Arm ? ga : tpl_vclass[v] == (uint8_t)BodyClass::Leg ? gl : g;
+            };
             std::vector<float> off(TV * 3, 0.f), sm(TV * 3);
             for (uint32_t it = 0; it < o.fit_iterations; ++it) {
                 std::fill(off.begin(), off.end(), 0.f);
                 for (uint32_t v : fit_vertices) {
-                    const ClosestHit h = g.closest(&S.x[size_t(v) * 3]);
+                    const ClosestHit h = grid_of(v).closest(&S.x[size_t(v) * 3]);
                     if (h.triangle < 0 || h.distance > max_move) continue;
                     for (int k = 0; k < 3; ++k) {
                         double q = 0;
@@ -636,13 +781,19 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                     for (int k = 0; k < 3; ++k) S.x[size_t(v) * 3 + k] += off[size_t(v) * 3 + k];
                 if (cancelled(0.2f + 0.2f * (it + 1) / o.fit_iterations, "fit")) return Status::error(at + "cancelled");
             }
-            double ss = 0;
-            for (uint32_t v : fit_vertices) ss += (double)g.closest(&S.x[size_t(v) * 3]).distance * g.closest(&S.x[size_t(v) * 3]).distance;
-            rep.fit_rms_mm = std::sqrt(ss / std::max<size_t>(1, fit_vertices.size())) * 1e3;
+            double ss = 0, sl = 0;
+            for (size_t i = 0; i < fit_vertices.size(); ++i) {
+                const uint32_t v = fit_vertices[i];
+                const double d = grid_of(v).closest(&S.x[size_t(v) * 3]).distance;
+                (i < torso_fit_count ? ss : sl) += d * d;
+            }
+            rep.fit_rms_mm = std::sqrt(ss / std::max<size_t>(1, torso_fit_count)) * 1e3;
+            rep.limb_fit_rms_mm = std::sqrt(sl / std::max<size_t>(1, fit_vertices.size() - torso_fit_count)) * 1e3;
         } else {
             rep.notes.push_back("no torso fit (no torso triangles found on the character or fit disabled)");
         }
 
+        out.fitted_template = S.x;
         // Shape-based classes again, against the fitted template (its torso now lies on the
         // character's, so arms held close to the body are told apart better).
         if (!by_skin && o.fit_iterations > 0) {
@@ -971,8 +1122,10 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
         }
     }
 
-    if (yaw)
+    if (yaw) {
         for (auto& d : deltas) yaw_rotate(d, 4 - yaw);
+        if (!out.fitted_template.empty()) yaw_rotate(out.fitted_template, 4 - yaw);
+    }
     // Normal deltas: finite difference of the area-weighted normals on the character.
     if (o.normals) {
         raw.normal_bases.assign(M, std::vector<float>(size_t(N) * 3, 0.f));
@@ -1247,12 +1400,19 @@ Image heatmap_image(const Character& c, const std::vector<float>& delta, float m
     double ground = INFINITY;
     for (uint32_t v = 0; v < N; ++v) ground = std::min(ground, (double)c.positions[size_t(v) * 3 + 1]);
     if (!std::isfinite(ground)) ground = 0;
+    // The wider view (across the shoulders) goes first as "front": a character whose facing the
+    // import left along X is turned by -90 degrees about Y (x' = -z, z' = x).
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t v = 0; v < N; ++v)
+        for (int k = 0; k < 3; k += 2) lo[k] = std::min(lo[k], (double)c.positions[size_t(v) * 3 + k]), hi[k] = std::max(hi[k], (double)c.positions[size_t(v) * 3 + k]);
+    const bool turn = N > 0 && hi[2] - lo[2] > hi[0] - lo[0];
+    auto place = [&](double x, double y, double z) { return turn ? Vec3{-z, y - ground, x} : Vec3{x, y - ground, z}; };
     std::vector<Vec3> rest(N), moved(N);
     for (uint32_t v = 0; v < N; ++v) {
         const float* p = &c.positions[size_t(v) * 3];
         const float* d = &delta[size_t(v) * 3];
-        rest[v] = {p[0], p[1] - ground, p[2]};
-        moved[v] = {p[0] + (double)d[0], p[1] - ground + (double)d[1], p[2] + (double)d[2]};
+        rest[v] = place(p[0], p[1], p[2]);
+        moved[v] = place(p[0] + (double)d[0], p[1] + (double)d[1], p[2] + (double)d[2]);
     }
     std::vector<Triangle> tris(c.indices.size() / 3);
     for (size_t t = 0; t < tris.size(); ++t) tris[t] = {c.indices[t * 3], c.indices[t * 3 + 1], c.indices[t * 3 + 2]};

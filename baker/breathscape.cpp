@@ -1,8 +1,9 @@
 // BreathSCAPE forward (paper eq. 4) and the SCAPE Poisson step it ends with.
 #include "pneuma/baker/breathscape.hpp"
 
+#include "pneuma/baker/poisson.hpp"
+
 #include <Eigen/Dense>
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 
@@ -16,13 +17,13 @@ void axis_angle_to_matrix(const double r[3], double R[9]) {
         for (int j = 0; j < 3; ++j) R[i * 3 + j] = M(i, j);
 }
 
+// Positions through the one displacement solver (poisson.hpp): x = rest + u where u solves
+// G_t - I, so the energy sum |x_b - x_a - M_t (xh_b - xh_a)|^2 is the same one; u's anchor
+// centroid stays at 0, so the anchor (the feet) centroid stays at the template's.
 struct PoissonSolver::Impl {
     size_t V = 0, F = 0;
-    std::vector<uint32_t> tri;
     std::vector<double> rest;  // template positions
-    std::vector<uint32_t> anchor;
-    double anchor_target[3] = {0, 0, 0};
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;  // Laplacian without vertex 0
+    DisplacementPoisson solver;
 };
 
 PoissonSolver::PoissonSolver() = default;
@@ -32,63 +33,20 @@ Status PoissonSolver::init(const TemplateMesh& mesh) {
     auto im = std::make_unique<Impl>();
     im->V = mesh.vertex_count();
     im->F = mesh.triangle_count();
-    im->tri = mesh.triangles;
     im->rest.assign(mesh.vertices.begin(), mesh.vertices.end());
-    im->anchor = mesh.anchor;
-    if (im->anchor.empty()) return Status::error("poisson: the template has no anchor vertices (resolve_anchor)");
-    for (uint32_t a : im->anchor)
-        for (int c = 0; c < 3; ++c) im->anchor_target[c] += im->rest[a * 3 + c] / (double)im->anchor.size();
-    // Energy sum_t sum_{edges (a,b) of t} |x_b - x_a - M_t (xh_b - xh_a)|^2 (all three edges,
-    // uniform weights). Its normal matrix is the edge-count-weighted graph Laplacian; it fixes
-    // x only up to a translation, removed here by pinning vertex 0 and restored afterwards from
-    // the anchor.
-    const size_t n = im->V - 1;
-    std::vector<Eigen::Triplet<double>> trip;
-    trip.reserve(im->F * 12);
-    for (size_t t = 0; t < im->F; ++t)
-        for (int e = 0; e < 3; ++e) {
-            const int a = (int)im->tri[t * 3 + e] - 1, b = (int)im->tri[t * 3 + (e + 1) % 3] - 1;
-            if (a >= 0) trip.emplace_back(a, a, 1.0);
-            if (b >= 0) trip.emplace_back(b, b, 1.0);
-            if (a >= 0 && b >= 0) {
-                trip.emplace_back(a, b, -1.0);
-                trip.emplace_back(b, a, -1.0);
-            }
-        }
-    Eigen::SparseMatrix<double> L((Eigen::Index)n, (Eigen::Index)n);
-    L.setFromTriplets(trip.begin(), trip.end());
-    im->ldlt.compute(L);
-    if (im->ldlt.info() != Eigen::Success) return Status::error("poisson: the mesh Laplacian could not be factored (is the mesh connected?)");
+    if (mesh.anchor.empty()) return Status::error("poisson: the template has no anchor vertices (resolve_anchor)");
+    if (Status s = im->solver.init(mesh.vertices, mesh.triangles, mesh.anchor); !s) return Status::error("poisson: " + s.message());
     impl_ = std::move(im);
     return {};
 }
 
 void PoissonSolver::solve(const double* g, double* out) const {
     const Impl& im = *impl_;
-    const size_t V = im.V;
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero((Eigen::Index)V, 3);
-    for (size_t t = 0; t < im.F; ++t) {
-        const double* M = g + t * 9;
-        for (int e = 0; e < 3; ++e) {
-            const uint32_t a = im.tri[t * 3 + e], b = im.tri[t * 3 + (e + 1) % 3];
-            double d[3];
-            for (int c = 0; c < 3; ++c) d[c] = im.rest[b * 3 + c] - im.rest[a * 3 + c];
-            for (int r = 0; r < 3; ++r) {
-                const double target = M[r * 3] * d[0] + M[r * 3 + 1] * d[1] + M[r * 3 + 2] * d[2];
-                rhs(b, r) += target;
-                rhs(a, r) -= target;
-            }
-        }
-    }
-    const Eigen::MatrixXd x = im.ldlt.solve(rhs.bottomRows((Eigen::Index)V - 1));
-    double centroid[3] = {0, 0, 0};
-    for (uint32_t a : im.anchor)
-        for (int c = 0; c < 3; ++c) centroid[c] += (a == 0 ? 0.0 : x(a - 1, c)) / (double)im.anchor.size();
-    for (int c = 0; c < 3; ++c) {
-        const double shift = im.anchor_target[c] - centroid[c];
-        out[c] = shift;
-        for (size_t i = 1; i < V; ++i) out[i * 3 + c] = x((Eigen::Index)i - 1, c) + shift;
-    }
+    std::vector<double> d(g, g + im.F * 9), u;
+    for (size_t t = 0; t < im.F; ++t)
+        for (int k = 0; k < 3; ++k) d[t * 9 + k * 4] -= 1.0;
+    im.solver.solve(d.data(), u);
+    for (size_t i = 0; i < im.V * 3; ++i) out[i] = im.rest[i] + u[i];
 }
 
 Status BreathScape::init(const LearnedModel& model) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "character_internal.hpp"
+#include "gltf_materials.hpp"
 #include "pneuma/baker/gltf_export.hpp"
 #include "pneuma/baker/io.hpp"
 #include "tinygltf_include.hpp"
@@ -219,6 +220,31 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
         if (!ibm.empty()) o.inverseBindMatrices = b.floats(ibm, 16, TINYGLTF_TYPE_MAT4, false, 0);
         model.skins.push_back(o);
     }
+    // The source's materials, textures, samplers and images, unchanged (images into our buffer).
+    if (c.gltf_materials) {
+        const GltfMaterialSet& ms = *c.gltf_materials;
+        model.materials = ms.materials;
+        model.textures = ms.textures;
+        model.samplers = ms.samplers;
+        for (size_t i = 0; i < ms.images.size(); ++i) {
+            tinygltf::Image im = ms.images[i];
+            im.image.clear();
+            if (i < ms.image_bytes.size() && !ms.image_bytes[i].empty()) {
+                im.uri.clear();
+                im.bufferView = b.view(ms.image_bytes[i].data(), ms.image_bytes[i].size(), 0);
+                im.mimeType = ms.image_mime[i];
+            } else {
+                im.bufferView = -1;  // an external image that could not be read: its uri as given
+            }
+            model.images.push_back(std::move(im));
+        }
+        for (const std::string& e : ms.extensions_used)
+            if (std::find(model.extensionsUsed.begin(), model.extensionsUsed.end(), e) == model.extensionsUsed.end())
+                model.extensionsUsed.push_back(e);
+        for (const std::string& e : ms.extensions_required)
+            if (std::find(model.extensionsRequired.begin(), model.extensionsRequired.end(), e) == model.extensionsRequired.end())
+                model.extensionsRequired.push_back(e);
+    }
     // OBJ characters have no nodes: one synthetic root node holds the mesh.
     const bool synthetic_root = c.nodes.empty();
     if (synthetic_root) {
@@ -266,6 +292,7 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
         }
         tinygltf::Primitive p;
         p.mode = TINYGLTF_MODE_TRIANGLES;
+        if (cp.material >= 0 && (size_t)cp.material < model.materials.size()) p.material = cp.material;
         if (options.draco) {
             std::vector<float> duv, dw;
             std::vector<uint16_t> dj;

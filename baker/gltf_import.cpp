@@ -21,6 +21,8 @@
 
 #include "tinygltf_include.hpp"
 #include "character_internal.hpp"
+#include "gltf_materials.hpp"
+#include "pneuma/baker/render.hpp"
 #include "pneuma/baker/io.hpp"
 
 namespace pneuma::baker::detail {
@@ -62,8 +64,20 @@ bool fs_write(std::string* err, const std::string&, const std::vector<unsigned c
     if (err) *err += "writing is not allowed while importing\n";
     return false;
 }
-bool no_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
-    return true;  // geometry only: images are neither decoded nor read
+// Images are never decoded: their encoded bytes (from a bufferView or a data URI) are kept per
+// image index for the glTF writer, which carries them to the output (gltf_materials.hpp).
+bool keep_image(tinygltf::Image*, const int index, std::string*, std::string*, int, int, const unsigned char* bytes, int size,
+                void* user) {
+    auto* kept = static_cast<std::vector<std::vector<uint8_t>>*>(user);
+    if (index < 0 || size < 0) return true;
+    if ((size_t)index >= kept->size()) kept->resize((size_t)index + 1);
+    (*kept)[(size_t)index].assign(bytes, bytes + size);
+    return true;
+}
+
+bool material_extension(const std::string& e) {
+    return (e.rfind("KHR_materials_", 0) == 0 && e != "KHR_materials_variants") || e.rfind("KHR_texture_", 0) == 0 ||
+           e.rfind("EXT_texture_", 0) == 0;
 }
 
 // ---- GLB chunks -------------------------------------------------------------------------------
@@ -447,12 +461,13 @@ Status import_gltf(std::span<const uint8_t> bytes, const std::string& name, cons
 
     // 2. tinygltf.
     tinygltf::Model model;
+    std::vector<std::vector<uint8_t>> image_bytes;
     {
         tinygltf::TinyGLTF loader;
         FsContext ctx{base_dir, options.max_file_bytes};
         tinygltf::FsCallbacks fs{&fs_exists, &fs_expand, &fs_read, &fs_write, &ctx};
         loader.SetFsCallbacks(fs);
-        loader.SetImageLoader(&no_image, nullptr);
+        loader.SetImageLoader(&keep_image, &image_bytes);
         std::string err, warn;
         bool ok = false;
         try {
@@ -477,6 +492,49 @@ Status import_gltf(std::span<const uint8_t> bytes, const std::string& name, cons
             return Status::error(name + ": extensionsRequired: '" + e + "' is not supported, the geometry cannot be read");
 
     const Reader rd{model, name, options};
+
+    // Materials, textures, samplers and images, for the glTF writer.
+    if (!model.materials.empty() || !model.images.empty()) {
+        auto set = std::make_shared<GltfMaterialSet>();
+        set->materials = model.materials;
+        set->textures = model.textures;
+        set->samplers = model.samplers;
+        set->images = model.images;
+        image_bytes.resize(model.images.size());
+        set->image_bytes = std::move(image_bytes);
+        set->image_mime.resize(model.images.size());
+        for (size_t i = 0; i < model.images.size(); ++i) {
+            tinygltf::Image& im = set->images[i];
+            std::vector<uint8_t>& data = set->image_bytes[i];
+            // External image (kept as a uri by tinygltf): read it next to the file when allowed.
+            if (data.empty() && !im.uri.empty() && !base_dir.empty() && im.uri.find("://") == std::string::npos) {
+                AlignedBytes b;
+                if (read_file(base_dir + "/" + im.uri, b, options.max_file_bytes)) data.assign(b.data(), b.data() + b.size());
+            }
+            std::string mime = image_mime_of(data);
+            if (mime.empty()) mime = im.mimeType;
+            if (!data.empty() && mime.empty()) {
+                out.warnings.push_back("images[" + itos(i) + "]: unknown image type, written as a uri '" + im.uri + "'");
+                data.clear();
+            }
+            if (data.empty() && im.uri.empty()) {
+                out.warnings.push_back("images[" + itos(i) + "]: no image bytes; the output has a 1x1 grey PNG in its place");
+                data = encode_png(Image(1, 1, {0.5f, 0.5f, 0.5f}));
+                mime = "image/png";
+            } else if (data.empty()) {
+                out.warnings.push_back("images[" + itos(i) + "]: '" + im.uri + "' could not be read; the output refers to it by uri");
+            }
+            set->image_mime[i] = data.empty() ? std::string() : mime;
+            im.image.clear();
+            im.bufferView = -1;
+            if (!data.empty()) im.uri.clear();
+        }
+        for (const std::string& e : model.extensionsUsed)
+            if (material_extension(e)) set->extensions_used.push_back(e);
+        for (const std::string& e : model.extensionsRequired)
+            if (material_extension(e)) set->extensions_required.push_back(e);
+        out.gltf_materials = std::move(set);
+    }
 
     // 3. Nodes and hierarchy.
     out.nodes.resize(model.nodes.size());
@@ -756,6 +814,21 @@ Status import_gltf(std::span<const uint8_t> bytes, const std::string& name, cons
         }
     }
     return {};
+}
+
+std::string image_mime_of(const std::vector<uint8_t>& b) {
+    auto starts = [&](std::initializer_list<uint8_t> sig, size_t at = 0) {
+        if (b.size() < at + sig.size()) return false;
+        size_t i = at;
+        for (uint8_t x : sig)
+            if (b[i++] != x) return false;
+        return true;
+    };
+    if (starts({0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x1a, 0x0a})) return "image/png";
+    if (starts({0xff, 0xd8, 0xff})) return "image/jpeg";
+    if (starts({'R', 'I', 'F', 'F'}) && starts({'W', 'E', 'B', 'P'}, 8)) return "image/webp";
+    if (starts({0xab, 'K', 'T', 'X', ' ', '2', '0', 0xbb})) return "image/ktx2";
+    return "";
 }
 
 }  // namespace pneuma::baker::detail

@@ -37,6 +37,8 @@ namespace {
 constexpr double kVolumeTol = 0.03;       // |dV - v| <= 3% of max(|v|, 0.5 L)
 constexpr double kChestTol = 0.03;        // |chest share - s|
 constexpr double kExtremityMm = 0.5;      // hands, feet, head
+// Non-rigid limb fit (transfer): template arm and leg vertices to the character's limb surface.
+constexpr double kLimbFitP95Mm = 10.0, kLimbFitMaxMm = 30.0;
 // Smoothness: no vertex differs from the mean of its (welded) neighbours by more than this share
 // of the largest displacement, at v_max for s = 0 .. 1.
 // Coarse meshes (under 1,000 vertices, one ring of neighbours spans ~10 cm of torso) get 20%.
@@ -274,6 +276,86 @@ TEST_CASE("bake: transfer onto another topology (cm, Z up, A-pose, with a shirt)
     CHECK(rc.report.measurement == "character");
     check_semantics(rc.report);
     fs::remove(path);
+}
+
+namespace {
+// Distance from p to triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
+double point_triangle_distance(const float* p, const float* a, const float* b, const float* c) {
+    double ab[3], ac[3], ap[3];
+    for (int k = 0; k < 3; ++k) ab[k] = b[k] - a[k], ac[k] = c[k] - a[k], ap[k] = p[k] - a[k];
+    auto dot = [](const double* x, const double* y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
+    auto dist = [&](double u, double v) {  // to a + u ab + v ac
+        double e = 0;
+        for (int k = 0; k < 3; ++k) e += std::pow(a[k] + u * ab[k] + v * ac[k] - p[k], 2);
+        return std::sqrt(e);
+    };
+    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return dist(0, 0);
+    double bp[3], cp[3];
+    for (int k = 0; k < 3; ++k) bp[k] = p[k] - b[k], cp[k] = p[k] - c[k];
+    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return dist(1, 0);
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return dist(d1 / (d1 - d3), 0);
+    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return dist(0, 1);
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return dist(0, d2 / (d2 - d6));
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return dist(1 - w, w);
+    }
+    const double den = 1 / (va + vb + vc);
+    return dist(vb * den, vc * den);
+}
+}  // namespace
+
+TEST_CASE("bake: non-rigid limb fit: the fitted template's arms and legs lie on an A-pose character's") {
+    // Template: T-pose arms. Character: other topology, arms 40 degrees down, wider torso.
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 36;
+    so.torso_scale_x = 1.08f;
+    so.arm_down_deg = 40.f;
+    const BreathingModelView body = make_synthetic_model(so);
+    const Character c = character_from_vertices("a-pose", body.vertices, body.triangles);
+    const std::vector<uint8_t> tcls = vertex_classes(m);
+    auto limb_distances = [&](const BakeResult& r, BodyClass which) {
+        std::vector<uint32_t> tris;
+        for (size_t t = 0; t < body.triangles.size() / 3; ++t)
+            if (body_class_of_part(body.part_names[body.part[t]]) == which) tris.push_back((uint32_t)t);
+        std::vector<double> d;
+        for (size_t v = 0; v < tcls.size(); ++v) {
+            if (tcls[v] != (uint8_t)which) continue;
+            double best = INFINITY;
+            for (uint32_t t : tris)
+                best = std::min(best, point_triangle_distance(&r.fitted_template[v * 3], &body.vertices[body.triangles[t * 3] * 3],
+                                                              &body.vertices[body.triangles[t * 3 + 1] * 3], &body.vertices[body.triangles[t * 3 + 2] * 3]));
+            d.push_back(best * 1e3);
+        }
+        std::sort(d.begin(), d.end());
+        return d;
+    };
+    BakeOptions off;
+    off.fit_limbs = false;
+    BakeResult r0, r1;
+    REQUIRE(bake_character(m, c, off, {}, r0));
+    REQUIRE(bake_character(m, c, {}, {}, r1));
+    REQUIRE(r1.fitted_template.size() == m.vertices.size());
+    for (BodyClass which : {BodyClass::Arm, BodyClass::Leg}) {
+        const std::vector<double> d0 = limb_distances(r0, which), d1 = limb_distances(r1, which);
+        REQUIRE(!d1.empty());
+        const double p95_0 = d0[d0.size() * 95 / 100], p95_1 = d1[d1.size() * 95 / 100];
+        MESSAGE(std::string(body_class_name(which)) << ": template vertices to the character's surface, 95th percentile " << p95_1 << " mm, max "
+                                       << d1.back() << " mm (global scaling only: " << p95_0 << " mm, max " << d0.back() << " mm)");
+        CHECK(p95_1 <= kLimbFitP95Mm);
+        CHECK(d1.back() <= kLimbFitMaxMm);
+        if (which == BodyClass::Arm) CHECK(p95_1 * 4 < p95_0);  // the arms were 40 degrees off
+    }
+    CHECK(r1.report.limb_fit_rms_mm > 0);
+    CHECK(r1.report.limb_fit_rms_mm <= kLimbFitP95Mm);
+    check_semantics(r1.report);
 }
 
 TEST_CASE("bake: deterministic bytes and safe writes") {
@@ -604,6 +686,117 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         po.v = 2.f;
         REQUIRE(preview_to_file(outs.pnb, src.string(), (dir / "cesium_preview.glb").string(), po));
     }
+}
+
+namespace {
+std::string base64(const std::vector<uint8_t>& b) {
+    static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string o;
+    for (size_t i = 0; i < b.size(); i += 3) {
+        const uint32_t n = (uint32_t)b[i] << 16 | (i + 1 < b.size() ? (uint32_t)b[i + 1] << 8 : 0u) | (i + 2 < b.size() ? b[i + 2] : 0u);
+        o += k[n >> 18 & 63], o += k[n >> 12 & 63];
+        o += i + 1 < b.size() ? k[n >> 6 & 63] : '=';
+        o += i + 2 < b.size() ? k[n & 63] : '=';
+    }
+    return o;
+}
+}  // namespace
+
+TEST_CASE("bake: glTF output carries the character's materials, textures, samplers, images and texcoords") {
+    const BreathingModelView m = make_synthetic_model();
+    const char* env = std::getenv("PNEUMA_GLTF_OUT");  // the validator script collects the files here
+    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path() / "pneuma_bake_test_gltf";
+    fs::create_directories(dir);
+    // A textured .gltf character: one image as a data URI, one in a bufferView, two textures, a sampler.
+    const size_t V = m.vertices.size() / 3;
+    std::vector<float> uv(V * 2);
+    for (size_t i = 0; i < V; ++i) uv[i * 2] = 0.5f + m.vertices[i * 3], uv[i * 2 + 1] = 1.f - m.vertices[i * 3 + 1] / 1.8f;
+    Image red(4, 2, {0.9f, 0.2f, 0.1f}), blue(2, 2, {0.5f, 0.5f, 1.f});
+    const std::vector<uint8_t> png0 = encode_png(red), png1 = encode_png(blue);
+    std::vector<uint8_t> bin;
+    auto put = [&](const void* p, size_t n) {
+        const size_t off = bin.size();
+        bin.insert(bin.end(), (const uint8_t*)p, (const uint8_t*)p + n);
+        while (bin.size() % 4) bin.push_back(0);
+        return off;
+    };
+    const size_t o_pos = put(m.vertices.data(), m.vertices.size() * 4), o_uv = put(uv.data(), uv.size() * 4),
+                 o_idx = put(m.triangles.data(), m.triangles.size() * 4), o_png = put(png1.data(), png1.size());
+    float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
+    for (size_t i = 0; i < V; ++i)
+        for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], m.vertices[i * 3 + k]), hi[k] = std::max(hi[k], m.vertices[i * 3 + k]);
+    nlohmann::json g = {
+        {"asset", {{"version", "2.0"}}},
+        {"scene", 0},
+        {"scenes", {{{"nodes", {0}}}}},
+        {"nodes", {{{"name", "Body"}, {"mesh", 0}}}},
+        {"meshes", {{{"name", "body"}, {"primitives", {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}}, {"indices", 2}, {"material", 0}}}}}}},
+        {"materials", {{{"name", "Skin"}, {"doubleSided", true},
+                        {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"baseColorFactor", {0.9, 0.8, 0.7, 1.0}}, {"metallicFactor", 0.0}}},
+                        {"normalTexture", {{"index", 1}, {"scale", 0.5}}}}}},
+        {"textures", {{{"sampler", 0}, {"source", 0}}, {{"source", 1}}}},
+        {"samplers", {{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33648}}}},
+        {"images", {{{"name", "albedo"}, {"uri", "data:image/png;base64," + base64(png0)}}, {{"name", "normals"}, {"bufferView", 3}, {"mimeType", "image/png"}}}},
+        {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", V}, {"type", "VEC3"}, {"min", {lo[0], lo[1], lo[2]}}, {"max", {hi[0], hi[1], hi[2]}}},
+                       {{"bufferView", 1}, {"componentType", 5126}, {"count", V}, {"type", "VEC2"}},
+                       {{"bufferView", 2}, {"componentType", 5125}, {"count", m.triangles.size()}, {"type", "SCALAR"}}}},
+        {"bufferViews", {{{"buffer", 0}, {"byteOffset", o_pos}, {"byteLength", m.vertices.size() * 4}, {"target", 34962}},
+                         {{"buffer", 0}, {"byteOffset", o_uv}, {"byteLength", uv.size() * 4}, {"target", 34962}},
+                         {{"buffer", 0}, {"byteOffset", o_idx}, {"byteLength", m.triangles.size() * 4}, {"target", 34963}},
+                         {{"buffer", 0}, {"byteOffset", o_png}, {"byteLength", png1.size()}}}},
+        {"buffers", {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + base64(bin)}}}}};
+    const std::string src = (dir / "textured_source.gltf").string();
+    REQUIRE(write_file_atomic(src, g.dump()));
+    for (const char* name : {"textured_breathing.glb", "textured_breathing_draco.glb"}) {
+        CAPTURE(name);
+        BakeOutputs outs;
+        outs.pnb = (dir / "textured.pnb").string();
+        outs.gltf = (dir / name).string();
+        outs.gltf_options.draco = std::string(name).find("draco") != std::string::npos;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, src, {}, {}, outs, {}, r));
+        Glb out;
+        REQUIRE(parse_glb(read_all(outs.gltf), out));
+        const auto& j = out.json;
+        REQUIRE(j["materials"].size() == 1);
+        CHECK(j["materials"][0]["name"] == "Skin");
+        CHECK(j["materials"][0]["doubleSided"] == true);
+        CHECK(j["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"][1].get<double>() == doctest::Approx(0.8));
+        CHECK(j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] == 0);
+        CHECK(j["materials"][0]["normalTexture"]["index"] == 1);
+        CHECK(j["materials"][0]["normalTexture"]["scale"].get<double>() == doctest::Approx(0.5));
+        REQUIRE(j["textures"].size() == 2);
+        CHECK(j["textures"][0]["sampler"] == 0);
+        CHECK(j["textures"][1]["source"] == 1);
+        REQUIRE(j["samplers"].size() == 1);
+        CHECK(j["samplers"][0]["minFilter"] == 9987);
+        CHECK(j["samplers"][0]["wrapS"] == 33648);
+        REQUIRE(j["images"].size() == 2);
+        CHECK(j["images"][0]["name"] == "albedo");
+        for (int i = 0; i < 2; ++i) {
+            const auto& im = j["images"][i];
+            CHECK(!im.contains("uri"));
+            CHECK(im["mimeType"] == "image/png");
+            const auto& bv = j["bufferViews"][im["bufferView"].get<int>()];
+            const size_t off = bv.value("byteOffset", 0), len = bv["byteLength"].get<size_t>();
+            REQUIRE(off + len <= out.bin.size());
+            const std::vector<uint8_t> bytes(out.bin.begin() + off, out.bin.begin() + off + len);
+            CHECK(bytes == (i == 0 ? png0 : png1));  // carried byte for byte, never decoded
+        }
+        const auto& prim = j["meshes"][0]["primitives"][0];
+        CHECK(prim["material"] == 0);
+        REQUIRE(prim["attributes"].contains("TEXCOORD_0"));
+        // Texcoords come back as given (within 12-bit quantization in the Draco file).
+        Character back;
+        REQUIRE(import_character(outs.gltf, {}, back));
+        REQUIRE(back.texcoords.size() == uv.size());
+        double err = 0;
+        for (size_t i = 0; i < uv.size(); ++i) err = std::max(err, (double)std::fabs(back.texcoords[i] - uv[i]));
+        CHECK(err < (outs.gltf_options.draco ? 1e-3 : 1e-7));
+        REQUIRE(back.gltf_materials != nullptr);
+    }
+    fs::remove(src);
+    fs::remove(dir / "textured.pnb");
 }
 
 TEST_CASE("bake: report heat maps come from the synth renderer, the legend's top label is the reported maximum") {

@@ -19,6 +19,7 @@
 #include "pneuma/baker/baked_writer.hpp"
 #include "pneuma/baker/character.hpp"
 #include "pneuma/baker/gltf_export.hpp"
+#include "pneuma/baker/poisson.hpp"
 #include "pneuma/baker/render.hpp"
 #include "pneuma/baker/status.hpp"
 
@@ -72,6 +73,12 @@ struct BakeOptions {
     bool use_skeleton = true;        // align and classify by the skin when its joints map
     // Non-rigid fit of the template's torso onto the character: iterations (0 disables).
     uint32_t fit_iterations = 4;
+    // Non-rigid fit of the template's limbs (transfer path): each arm (with its hand) and leg
+    // (with its foot) is first turned about its root and stretched along its axis so that its
+    // root -> tip segment lies on the character's (segment alignment from the shape or skin
+    // classes, twice, re-classifying in between), then its arm and leg vertices join the
+    // closest-point fit, each against the character's triangles of its own class.
+    bool fit_limbs = true;
     // Character vertices within transfer_full_m of the fitted template surface take its deltas
     // fully; the weight falls smoothly to 0 at transfer_zero_m (clothes and loose geometry).
     float transfer_full_m = 0.04f, transfer_zero_m = 0.12f;
@@ -90,8 +97,8 @@ struct BakeOptions {
     // G_m, so a torso that grows taller or wider does not carry them along; the arms, legs and
     // neck between them and the torso absorb the motion smoothly.
     bool hold_extremities = true;
-    // CUBIC_S_LINEAR_V keeps pn_collapse available; Auto switches to BICUBIC when a linear-in-v
-    // table cannot hold the calibration within linear_table_tolerance (relative volume error).
+    // CUBIC_S_LINEAR_V makes pn_collapse exact (BICUBIC collapses to a least-squares line in v);
+    // Auto switches to BICUBIC when a linear-in-v table cannot hold the calibration within linear_table_tolerance (relative volume error).
     TableChoice table = TableChoice::Auto;
     float linear_table_tolerance = 0.01f;
     // Sparsity and quantization (write_baked): a vertex is dropped when no basis moves it more
@@ -122,6 +129,7 @@ struct BakeReport {
     double max_roughness_mm = 0;            // max |d_i - mean of neighbours| at (s, v_max), welded neighbours
     double max_displacement_mm = 0;         // at (s, v_max), over s
     double fit_rms_mm = 0;                  // fitted template torso to character surface
+    double limb_fit_rms_mm = 0;             // fitted template arms and legs to the character's (transfer, fit_limbs)
     // pn_collapse (two morph targets A(s) + v B(s)): the largest |delta(s, v) - A(s) - v B(s)|
     // over s in {0, 0.25, 0.5, 0.75, 1} and 65 v across the table's v range. 0 for a
     // linear-in-v table (exact); for a bicubic table the error of its least-squares line.
@@ -152,6 +160,9 @@ struct BakeResult {
     std::vector<uint8_t> measure_region;
     std::vector<std::vector<float>> measure_deltas;
     std::vector<uint8_t> vertex_class;  // per character vertex: BodyClass (below)
+    // Transfer path: the template's vertices after the alignment and the non-rigid torso and
+    // limb fit (V x 3, in the character's normalised frame); empty on the exact path.
+    std::vector<float> fitted_template;
 };
 
 // Body classes of template parts and character vertices.
@@ -208,27 +219,7 @@ double triangle_mesh_volume_l(const std::vector<float>& vertices, const std::vec
 double triangle_region_volume_l(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles,
                                 const std::vector<uint8_t>& region, uint8_t which, const std::array<double, 3>& center);
 
-// Poisson solve of per-triangle matrices on a mesh: displacement u (V x 3) minimising
-// sum over triangle edges |u_j - u_i - G_t (x_j - x_i)|^2, each connected component holding the
-// centroid of its anchor vertices (or, without any, of its lowest 1% of vertices) still.
-// With `fixed` vertices (Dirichlet u = 0, for example the hands, feet and head: breathing is a
-// torso effect), a component holding any of them keeps exactly those still instead, and the
-// motion the matrices ask for is absorbed by the free vertices between them.
-class DisplacementPoisson {
-public:
-    DisplacementPoisson();
-    ~DisplacementPoisson();
-    DisplacementPoisson(const DisplacementPoisson&) = delete;
-    DisplacementPoisson& operator=(const DisplacementPoisson&) = delete;
-    Status init(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles, const std::vector<uint32_t>& anchor,
-                const std::vector<uint32_t>& fixed = {});
-    // gradients: T x 9 row-major, in double. out: V x 3.
-    void solve(const double* gradients, std::vector<double>& out) const;
-
-private:
-    struct Impl;
-    Impl* impl_ = nullptr;
-};
+// DisplacementPoisson (the exact path's Poisson solve of G_m on the character): poisson.hpp.
 
 // A deterministic synthetic breathing model on a procedural humanoid (torso, head, T-pose arms,
 // legs, hands and feet as closed parts), for tests, the samples and `bake --model synthetic`

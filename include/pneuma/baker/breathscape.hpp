@@ -14,7 +14,9 @@ namespace pneuma::baker {
 
 // The Poisson step of SCAPE for one topology: given a 3x3 matrix per triangle, finds the
 // vertices whose three edges best match the matrices applied to the template's edges (least
-// squares, uniform weights). The normal matrix is a graph Laplacian; it is factored once here.
+// squares, uniform weights). The normal matrix is a graph Laplacian; it is factored once here,
+// by the baker's one solver (poisson.hpp, DisplacementPoisson: positions = rest + the
+// displacement that solves G_t - I).
 // Anchoring: the Laplacian fixes positions only up to a translation; the solution is
 // translated so that the centroid of mesh.anchor (the feet) stays at the template's anchor
 // centroid. Breathing therefore never translates the feet. Thread-safe after init.

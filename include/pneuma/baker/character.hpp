@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -19,6 +20,10 @@
 #include "pneuma/baker/status.hpp"
 
 namespace pneuma::baker {
+
+namespace detail {
+struct GltfMaterialSet;  // tinygltf materials, textures, samplers and images (baker-private)
+}
 
 enum class CharacterFormat { Gltf, Glb, Obj };
 enum class RestPose { Unknown, TPose, APose, Other };
@@ -102,6 +107,10 @@ struct Character {
     // name -> node index. Empty when the file has none.
     std::vector<std::pair<std::string, int>> vrm_bones;
     CharacterFrame frame;
+    // glTF input: the file's materials, textures, samplers and images (encoded image bytes, never
+    // decoded), which the glTF writer carries to its output unchanged, together with each
+    // primitive's `material` and TEXCOORD_0. Null for OBJ and for characters built in code.
+    std::shared_ptr<const detail::GltfMaterialSet> gltf_materials;
 
     RestPose rest_pose = RestPose::Unknown;
     float arm_angle_deg = 0.f;     // upper arm below the horizontal, averaged over both arms
