@@ -51,9 +51,11 @@ TEST_CASE("per-frame calls allocate nothing") {
         REQUIRE(bc.baked.table->kind == PN_TABLE_BICUBIC);
         const uint32_t Mb = pn_baked_basis_count(&bc.baked), Ab = pn_baked_affected_count(&bc.baked);
         std::vector<float> ba(size_t(Ab) * 3), bb(ba.size());
+        int failures = 0;
         AllocationScope scope;
-        for (int frame = 0; frame < 10; ++frame) CHECK(pn_collapse(&bc.baked, 0.1f * frame, Mb, ba.data(), bb.data(), Ab) == PN_OK);
+        for (int frame = 0; frame < 10; ++frame) failures += pn_collapse(&bc.baked, 0.1f * frame, Mb, ba.data(), bb.data(), Ab) != PN_OK;
         CHECK(scope.stop() == 0);
+        CHECK(failures == 0);
     }
     // the hook itself works (guards against a silently dead counter)
     AllocationScope probe;

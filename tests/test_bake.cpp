@@ -795,8 +795,37 @@ TEST_CASE("bake: glTF output carries the character's materials, textures, sample
         CHECK(err < (outs.gltf_options.draco ? 1e-3 : 1e-7));
         REQUIRE(back.gltf_materials != nullptr);
     }
-    fs::remove(src);
-    fs::remove(dir / "textured.pnb");
+    // An external image file next to the source is read and embedded; a missing one keeps its
+    // uri (with a warning), written outside the validator's folder (it cannot resolve it).
+    const std::string ext_png = (dir / "textured_albedo.png").string();
+    REQUIRE(write_file_atomic(ext_png, png0));
+    g["images"][0] = {{"name", "albedo"}, {"uri", "textured_albedo.png"}};
+    const std::string src2 = (dir / "textured_external.gltf").string();
+    REQUIRE(write_file_atomic(src2, g.dump()));
+    BakeOutputs outs;
+    outs.pnb = (dir / "textured.pnb").string();
+    outs.gltf = (dir / "textured_external_breathing.glb").string();
+    BakeResult r;
+    REQUIRE(bake_to_files(m, src2, {}, {}, outs, {}, r));
+    Glb out;
+    REQUIRE(parse_glb(read_all(outs.gltf), out));
+    const auto& im0 = out.json["images"][0];
+    CHECK(!im0.contains("uri"));
+    CHECK(im0["mimeType"] == "image/png");
+    const auto& bv0 = out.json["bufferViews"][im0["bufferView"].get<int>()];
+    const size_t off0 = bv0.value("byteOffset", 0);
+    CHECK(std::vector<uint8_t>(out.bin.begin() + off0, out.bin.begin() + off0 + bv0["byteLength"].get<size_t>()) == png0);
+    fs::remove(ext_png);
+    Character missing;
+    REQUIRE(import_character(src2, {}, missing));
+    bool warned = false;
+    for (const std::string& w : missing.warnings) warned = warned || w.find("textured_albedo.png' could not be read") != std::string::npos;
+    CHECK(warned);
+    outs.gltf = tmp_path("textured_missing_image.glb");
+    REQUIRE(bake_to_files(m, src2, {}, {}, outs, {}, r));
+    REQUIRE(parse_glb(read_all(outs.gltf), out));
+    CHECK(out.json["images"][0]["uri"] == "textured_albedo.png");
+    for (const std::string& f : {src, src2, outs.gltf, (dir / "textured.pnb").string()}) fs::remove(f);
 }
 
 TEST_CASE("bake: report heat maps come from the synth renderer, the legend's top label is the reported maximum") {

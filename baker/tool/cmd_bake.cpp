@@ -30,7 +30,7 @@ const char* kUsage =
     "usage: pneuma-bake bake --model M.pnml|synthetic --character C.glb|.gltf|.obj --out O.pnb\n"
     "         [--gltf O.glb|.gltf] [--clip breath.pnc|breath.csv] [--report PREFIX] [--joint-map map.json]\n"
     "         [--up +y|-y|+x|-x|+z|-z] [--forward AXIS] [--unit-scale F] [--path auto|exact|transfer]\n"
-    "         [--no-calibrate] [--table auto|linear|bicubic] [--sparsity-mm F] [--quantization-mm F]\n"
+    "         [--no-calibrate] [--no-limb-fit] [--table auto|linear|bicubic] [--sparsity-mm F] [--quantization-mm F]\n"
     "         [--morph bases|collapsed] [--s S] [--k K] [--draco] [--no-normals] [--no-pose] [--quiet]";
 
 }  // namespace
@@ -46,6 +46,7 @@ int cmd_bake(const Args& args) {
         const std::string& a = args[i];
         auto flag = [&](const char* f) { return a == f; };
         if (flag("--no-calibrate")) { o.calibrate = false; continue; }
+        if (flag("--no-limb-fit")) { o.fit_limbs = false; continue; }
         if (flag("--no-normals")) { o.normals = false; continue; }
         if (flag("--no-pose")) { o.pose = false; continue; }
         if (flag("--quiet")) { quiet = true; continue; }
