@@ -20,6 +20,14 @@
 #include "pneuma/baker/preview.hpp"
 #include "pneuma/pneuma.h"
 
+#define STB_IMAGE_STATIC
+#define STB_IMAGE_IMPLEMENTATION
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wsign-compare"
+#include <stb/stb_image.h>
+#pragma GCC diagnostic pop
+
 using namespace pneuma::baker;
 namespace fs = std::filesystem;
 
@@ -29,6 +37,8 @@ namespace {
 constexpr double kVolumeTol = 0.03;       // |dV - v| <= 3% of max(|v|, 0.5 L)
 constexpr double kChestTol = 0.03;        // |chest share - s|
 constexpr double kExtremityMm = 0.5;      // hands, feet, head
+// Non-rigid limb fit (transfer): template arm and leg vertices to the character's limb surface.
+constexpr double kLimbFitP95Mm = 10.0, kLimbFitMaxMm = 30.0;
 // Smoothness: no vertex differs from the mean of its (welded) neighbours by more than this share
 // of the largest displacement, at v_max for s = 0 .. 1.
 // Coarse meshes (under 1,000 vertices, one ring of neighbours spans ~10 cm of torso) get 20%.
@@ -266,6 +276,86 @@ TEST_CASE("bake: transfer onto another topology (cm, Z up, A-pose, with a shirt)
     CHECK(rc.report.measurement == "character");
     check_semantics(rc.report);
     fs::remove(path);
+}
+
+namespace {
+// Distance from p to triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
+double point_triangle_distance(const float* p, const float* a, const float* b, const float* c) {
+    double ab[3], ac[3], ap[3];
+    for (int k = 0; k < 3; ++k) ab[k] = b[k] - a[k], ac[k] = c[k] - a[k], ap[k] = p[k] - a[k];
+    auto dot = [](const double* x, const double* y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; };
+    auto dist = [&](double u, double v) {  // to a + u ab + v ac
+        double e = 0;
+        for (int k = 0; k < 3; ++k) e += std::pow(a[k] + u * ab[k] + v * ac[k] - p[k], 2);
+        return std::sqrt(e);
+    };
+    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return dist(0, 0);
+    double bp[3], cp[3];
+    for (int k = 0; k < 3; ++k) bp[k] = p[k] - b[k], cp[k] = p[k] - c[k];
+    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return dist(1, 0);
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return dist(d1 / (d1 - d3), 0);
+    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return dist(0, 1);
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return dist(0, d2 / (d2 - d6));
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return dist(1 - w, w);
+    }
+    const double den = 1 / (va + vb + vc);
+    return dist(vb * den, vc * den);
+}
+}  // namespace
+
+TEST_CASE("bake: non-rigid limb fit: the fitted template's arms and legs lie on an A-pose character's") {
+    // Template: T-pose arms. Character: other topology, arms 40 degrees down, wider torso.
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 36;
+    so.torso_scale_x = 1.08f;
+    so.arm_down_deg = 40.f;
+    const BreathingModelView body = make_synthetic_model(so);
+    const Character c = character_from_vertices("a-pose", body.vertices, body.triangles);
+    const std::vector<uint8_t> tcls = vertex_classes(m);
+    auto limb_distances = [&](const BakeResult& r, BodyClass which) {
+        std::vector<uint32_t> tris;
+        for (size_t t = 0; t < body.triangles.size() / 3; ++t)
+            if (body_class_of_part(body.part_names[body.part[t]]) == which) tris.push_back((uint32_t)t);
+        std::vector<double> d;
+        for (size_t v = 0; v < tcls.size(); ++v) {
+            if (tcls[v] != (uint8_t)which) continue;
+            double best = INFINITY;
+            for (uint32_t t : tris)
+                best = std::min(best, point_triangle_distance(&r.fitted_template[v * 3], &body.vertices[body.triangles[t * 3] * 3],
+                                                              &body.vertices[body.triangles[t * 3 + 1] * 3], &body.vertices[body.triangles[t * 3 + 2] * 3]));
+            d.push_back(best * 1e3);
+        }
+        std::sort(d.begin(), d.end());
+        return d;
+    };
+    BakeOptions off;
+    off.fit_limbs = false;
+    BakeResult r0, r1;
+    REQUIRE(bake_character(m, c, off, {}, r0));
+    REQUIRE(bake_character(m, c, {}, {}, r1));
+    REQUIRE(r1.fitted_template.size() == m.vertices.size());
+    for (BodyClass which : {BodyClass::Arm, BodyClass::Leg}) {
+        const std::vector<double> d0 = limb_distances(r0, which), d1 = limb_distances(r1, which);
+        REQUIRE(!d1.empty());
+        const double p95_0 = d0[d0.size() * 95 / 100], p95_1 = d1[d1.size() * 95 / 100];
+        MESSAGE(std::string(body_class_name(which)) << ": template vertices to the character's surface, 95th percentile " << p95_1 << " mm, max "
+                                       << d1.back() << " mm (global scaling only: " << p95_0 << " mm, max " << d0.back() << " mm)");
+        CHECK(p95_1 <= kLimbFitP95Mm);
+        CHECK(d1.back() <= kLimbFitMaxMm);
+        if (which == BodyClass::Arm) CHECK(p95_1 * 4 < p95_0);  // the arms were 40 degrees off
+    }
+    CHECK(r1.report.limb_fit_rms_mm > 0);
+    CHECK(r1.report.limb_fit_rms_mm <= kLimbFitP95Mm);
+    check_semantics(r1.report);
 }
 
 TEST_CASE("bake: deterministic bytes and safe writes") {
@@ -554,13 +644,20 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         const auto j = nlohmann::json::parse(text.begin(), text.end());
         CHECK(j["meshes"][0]["primitives"][0]["targets"].size() == 2);
         CHECK(j["meshes"][0]["extras"]["targetNames"][1] == "breath_per_litre");
-        // Collapsing needs a linear-in-v table.
+        CHECK(r.report.collapse_error_mm < 1e-3);  // exact up to float rounding
+        // A bicubic table collapses to its least-squares line over v; the report names the error.
         BakeOptions ob;
         ob.table = TableChoice::Bicubic;
-        outs.gltf = (dir / "refused.gltf").string();
-        const Status s = bake_to_files(m, obj, {}, ob, outs, {}, r);
-        CHECK(!s);
-        CHECK(!fs::exists(outs.gltf));
+        outs.pnb = (dir / "template_bicubic.pnb").string();
+        outs.gltf = (dir / "template_collapsed_bicubic.gltf").string();
+        REQUIRE(bake_to_files(m, obj, {}, ob, outs, {}, r));
+        CHECK(r.report.table == "bicubic");
+        const std::vector<uint8_t> text2 = read_all(outs.gltf);
+        const auto j2 = nlohmann::json::parse(text2.begin(), text2.end());
+        CHECK(j2["meshes"][0]["primitives"][0]["targets"].size() == 2);
+        bool noted = false;
+        for (const std::string& n : r.report.notes) noted = noted || n.find("collapsed morph targets at s = 0.30") != std::string::npos;
+        CHECK(noted);
     }
     SUBCASE("a skinned real character keeps its hierarchy and skin (skipped without ../shared/data)") {
         const fs::path src = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data" / "characters" / "CesiumMan.glb";
@@ -589,6 +686,258 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         po.v = 2.f;
         REQUIRE(preview_to_file(outs.pnb, src.string(), (dir / "cesium_preview.glb").string(), po));
     }
+}
+
+namespace {
+std::string base64(const std::vector<uint8_t>& b) {
+    static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string o;
+    for (size_t i = 0; i < b.size(); i += 3) {
+        const uint32_t n = (uint32_t)b[i] << 16 | (i + 1 < b.size() ? (uint32_t)b[i + 1] << 8 : 0u) | (i + 2 < b.size() ? b[i + 2] : 0u);
+        o += k[n >> 18 & 63], o += k[n >> 12 & 63];
+        o += i + 1 < b.size() ? k[n >> 6 & 63] : '=';
+        o += i + 2 < b.size() ? k[n & 63] : '=';
+    }
+    return o;
+}
+}  // namespace
+
+TEST_CASE("bake: glTF output carries the character's materials, textures, samplers, images and texcoords") {
+    const BreathingModelView m = make_synthetic_model();
+    const char* env = std::getenv("PNEUMA_GLTF_OUT");  // the validator script collects the files here
+    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path() / "pneuma_bake_test_gltf";
+    fs::create_directories(dir);
+    // A textured .gltf character: one image as a data URI, one in a bufferView, two textures, a sampler.
+    const size_t V = m.vertices.size() / 3;
+    std::vector<float> uv(V * 2);
+    for (size_t i = 0; i < V; ++i) uv[i * 2] = 0.5f + m.vertices[i * 3], uv[i * 2 + 1] = 1.f - m.vertices[i * 3 + 1] / 1.8f;
+    Image red(4, 2, {0.9f, 0.2f, 0.1f}), blue(2, 2, {0.5f, 0.5f, 1.f});
+    const std::vector<uint8_t> png0 = encode_png(red), png1 = encode_png(blue);
+    std::vector<uint8_t> bin;
+    auto put = [&](const void* p, size_t n) {
+        const size_t off = bin.size();
+        bin.insert(bin.end(), (const uint8_t*)p, (const uint8_t*)p + n);
+        while (bin.size() % 4) bin.push_back(0);
+        return off;
+    };
+    const size_t o_pos = put(m.vertices.data(), m.vertices.size() * 4), o_uv = put(uv.data(), uv.size() * 4),
+                 o_idx = put(m.triangles.data(), m.triangles.size() * 4), o_png = put(png1.data(), png1.size());
+    float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
+    for (size_t i = 0; i < V; ++i)
+        for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], m.vertices[i * 3 + k]), hi[k] = std::max(hi[k], m.vertices[i * 3 + k]);
+    nlohmann::json g = {
+        {"asset", {{"version", "2.0"}}},
+        {"scene", 0},
+        {"scenes", {{{"nodes", {0}}}}},
+        {"nodes", {{{"name", "Body"}, {"mesh", 0}}}},
+        {"meshes", {{{"name", "body"}, {"primitives", {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}}, {"indices", 2}, {"material", 0}}}}}}},
+        {"materials", {{{"name", "Skin"}, {"doubleSided", true},
+                        {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"baseColorFactor", {0.9, 0.8, 0.7, 1.0}}, {"metallicFactor", 0.0}}},
+                        {"normalTexture", {{"index", 1}, {"scale", 0.5}}}}}},
+        {"textures", {{{"sampler", 0}, {"source", 0}}, {{"source", 1}}}},
+        {"samplers", {{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33648}}}},
+        {"images", {{{"name", "albedo"}, {"uri", "data:image/png;base64," + base64(png0)}}, {{"name", "normals"}, {"bufferView", 3}, {"mimeType", "image/png"}}}},
+        {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", V}, {"type", "VEC3"}, {"min", {lo[0], lo[1], lo[2]}}, {"max", {hi[0], hi[1], hi[2]}}},
+                       {{"bufferView", 1}, {"componentType", 5126}, {"count", V}, {"type", "VEC2"}},
+                       {{"bufferView", 2}, {"componentType", 5125}, {"count", m.triangles.size()}, {"type", "SCALAR"}}}},
+        {"bufferViews", {{{"buffer", 0}, {"byteOffset", o_pos}, {"byteLength", m.vertices.size() * 4}, {"target", 34962}},
+                         {{"buffer", 0}, {"byteOffset", o_uv}, {"byteLength", uv.size() * 4}, {"target", 34962}},
+                         {{"buffer", 0}, {"byteOffset", o_idx}, {"byteLength", m.triangles.size() * 4}, {"target", 34963}},
+                         {{"buffer", 0}, {"byteOffset", o_png}, {"byteLength", png1.size()}}}},
+        {"buffers", {{{"byteLength", bin.size()}, {"uri", "data:application/octet-stream;base64," + base64(bin)}}}}};
+    const std::string src = (dir / "textured_source.gltf").string();
+    REQUIRE(write_file_atomic(src, g.dump()));
+    for (const char* name : {"textured_breathing.glb", "textured_breathing_draco.glb"}) {
+        CAPTURE(name);
+        BakeOutputs outs;
+        outs.pnb = (dir / "textured.pnb").string();
+        outs.gltf = (dir / name).string();
+        outs.gltf_options.draco = std::string(name).find("draco") != std::string::npos;
+        BakeResult r;
+        REQUIRE(bake_to_files(m, src, {}, {}, outs, {}, r));
+        Glb out;
+        REQUIRE(parse_glb(read_all(outs.gltf), out));
+        const auto& j = out.json;
+        REQUIRE(j["materials"].size() == 1);
+        CHECK(j["materials"][0]["name"] == "Skin");
+        CHECK(j["materials"][0]["doubleSided"] == true);
+        CHECK(j["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"][1].get<double>() == doctest::Approx(0.8));
+        CHECK(j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] == 0);
+        CHECK(j["materials"][0]["normalTexture"]["index"] == 1);
+        CHECK(j["materials"][0]["normalTexture"]["scale"].get<double>() == doctest::Approx(0.5));
+        REQUIRE(j["textures"].size() == 2);
+        CHECK(j["textures"][0]["sampler"] == 0);
+        CHECK(j["textures"][1]["source"] == 1);
+        REQUIRE(j["samplers"].size() == 1);
+        CHECK(j["samplers"][0]["minFilter"] == 9987);
+        CHECK(j["samplers"][0]["wrapS"] == 33648);
+        REQUIRE(j["images"].size() == 2);
+        CHECK(j["images"][0]["name"] == "albedo");
+        for (int i = 0; i < 2; ++i) {
+            const auto& im = j["images"][i];
+            CHECK(!im.contains("uri"));
+            CHECK(im["mimeType"] == "image/png");
+            const auto& bv = j["bufferViews"][im["bufferView"].get<int>()];
+            const size_t off = bv.value("byteOffset", 0), len = bv["byteLength"].get<size_t>();
+            REQUIRE(off + len <= out.bin.size());
+            const std::vector<uint8_t> bytes(out.bin.begin() + off, out.bin.begin() + off + len);
+            CHECK(bytes == (i == 0 ? png0 : png1));  // carried byte for byte, never decoded
+        }
+        const auto& prim = j["meshes"][0]["primitives"][0];
+        CHECK(prim["material"] == 0);
+        REQUIRE(prim["attributes"].contains("TEXCOORD_0"));
+        // Texcoords come back as given (within 12-bit quantization in the Draco file).
+        Character back;
+        REQUIRE(import_character(outs.gltf, {}, back));
+        REQUIRE(back.texcoords.size() == uv.size());
+        double err = 0;
+        for (size_t i = 0; i < uv.size(); ++i) err = std::max(err, (double)std::fabs(back.texcoords[i] - uv[i]));
+        CHECK(err < (outs.gltf_options.draco ? 1e-3 : 1e-7));
+        REQUIRE(back.gltf_materials != nullptr);
+    }
+    // An external image file next to the source is read and embedded; a missing one keeps its
+    // uri (with a warning), written outside the validator's folder (it cannot resolve it).
+    const std::string ext_png = (dir / "textured_albedo.png").string();
+    REQUIRE(write_file_atomic(ext_png, png0));
+    g["images"][0] = {{"name", "albedo"}, {"uri", "textured_albedo.png"}};
+    const std::string src2 = (dir / "textured_external.gltf").string();
+    REQUIRE(write_file_atomic(src2, g.dump()));
+    BakeOutputs outs;
+    outs.pnb = (dir / "textured.pnb").string();
+    outs.gltf = (dir / "textured_external_breathing.glb").string();
+    BakeResult r;
+    REQUIRE(bake_to_files(m, src2, {}, {}, outs, {}, r));
+    Glb out;
+    REQUIRE(parse_glb(read_all(outs.gltf), out));
+    const auto& im0 = out.json["images"][0];
+    CHECK(!im0.contains("uri"));
+    CHECK(im0["mimeType"] == "image/png");
+    const auto& bv0 = out.json["bufferViews"][im0["bufferView"].get<int>()];
+    const size_t off0 = bv0.value("byteOffset", 0);
+    CHECK(std::vector<uint8_t>(out.bin.begin() + off0, out.bin.begin() + off0 + bv0["byteLength"].get<size_t>()) == png0);
+    fs::remove(ext_png);
+    Character missing;
+    REQUIRE(import_character(src2, {}, missing));
+    bool warned = false;
+    for (const std::string& w : missing.warnings) warned = warned || w.find("textured_albedo.png' could not be read") != std::string::npos;
+    CHECK(warned);
+    outs.gltf = tmp_path("textured_missing_image.glb");
+    REQUIRE(bake_to_files(m, src2, {}, {}, outs, {}, r));
+    REQUIRE(parse_glb(read_all(outs.gltf), out));
+    CHECK(out.json["images"][0]["uri"] == "textured_albedo.png");
+    for (const std::string& f : {src, src2, outs.gltf, (dir / "textured.pnb").string()}) fs::remove(f);
+}
+
+TEST_CASE("bake: report heat maps come from the synth renderer, the legend's top label is the reported maximum") {
+    const BreathingModelView m = make_synthetic_model();
+    SyntheticModelOptions so;
+    so.segments = 30;
+    const BreathingModelView body = make_synthetic_model(so);
+    const std::string obj = tmp_path("heat.obj"), rep = tmp_path("heat_report");
+    REQUIRE(write_file_atomic(obj, obj_text(body.vertices, body.triangles, 1.0, false)));
+    BakeOutputs outs;
+    outs.pnb = tmp_path("heat.pnb");
+    outs.report_json = rep + ".json", outs.heatmap_prefix = rep;
+    BakeResult r;
+    REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+    const std::vector<uint8_t> js = read_all(rep + ".json");
+    const auto j = nlohmann::json::parse(js.begin(), js.end());
+    const double max_mm = j["heatmaps"]["max_mm"].get<double>(), v_l = j["heatmaps"]["v_l"].get<double>();
+    CHECK(v_l == doctest::Approx(3.0));
+    // One scale for both pictures: the largest displacement at maximum inhale, which the report's
+    // maximum over s at v = 3 L (same asset, same evaluation) covers.
+    CHECK(max_mm > 1.0);
+    CHECK(max_mm <= j["fidelity"]["max_displacement_mm"].get<double>() + 1e-3);
+    Character c;
+    REQUIRE(import_character(obj, {}, c));
+    Loaded l;
+    load(r.pnb, l);
+    float smin, smax, vmin, vmax;
+    pn_baked_ranges(&l.b, &smin, &smax, &vmin, &vmax);
+    for (const char* kind : {"_chest.png", "_stomach.png"}) {
+        CAPTURE(kind);
+        const std::vector<uint8_t> png = read_all(rep + kind);
+        int w = 0, h = 0, comp = 0;
+        unsigned char* px = stbi_load_from_memory(png.data(), (int)png.size(), &w, &h, &comp, 3);
+        REQUIRE(px != nullptr);
+        const std::vector<uint8_t> img(px, px + size_t(w) * h * 3);
+        stbi_image_free(px);
+        // The layout of the synth renderer's picture of this character at this breath.
+        const std::vector<float> d = runtime_delta(l.b, kind[1] == 'c' ? smax : smin, vmax);
+        BodyViewsLayout lay;
+        (void)heatmap_image(c, d, (float)max_mm, "", 640, &lay);
+        CHECK(w == lay.width);
+        CHECK(h == 640);
+        CHECK(lay.legend_w > 0);
+        CHECK(lay.max_mm == doctest::Approx(max_mm));
+        auto at = [&](const std::vector<uint8_t>& im, int x, int y) { return &im[(size_t(y) * w + x) * 3]; };
+        // The bar runs from red (top, max) to blue (bottom, 0 mm).
+        const Rgb top = heat_color(1.0), bottom = heat_color(0.0);
+        const uint8_t* pt = at(img, lay.legend_x + lay.legend_w / 2, lay.legend_y);
+        const uint8_t* pb = at(img, lay.legend_x + lay.legend_w / 2, lay.legend_y + lay.legend_h - 1);
+        CHECK(std::abs(pt[0] - std::lround(top.r * 255)) <= 1);
+        CHECK(std::abs(pt[2] - std::lround(top.b * 255)) <= 1);
+        CHECK(std::abs(pb[0] - std::lround(bottom.r * 255)) <= 1);
+        CHECK(std::abs(pb[2] - std::lround(bottom.b * 255)) <= 1);
+        // The top label's pixels are exactly the text of the reported maximum, and not of another value.
+        const std::vector<std::string> labels = legend_labels(max_mm);
+        char expect[32];
+        std::snprintf(expect, sizeof expect, max_mm < 10 ? "%.1f mm" : "%.0f mm", max_mm);
+        CHECK(labels.back() == expect);
+        auto strip_matches = [&](const std::string& label) {
+            Image ref(w, h, {1, 1, 1});
+            draw_text(ref, lay.legend_x + lay.legend_w + 10, lay.legend_y - 6, label, {0.15f, 0.15f, 0.15f}, 2);
+            for (int y = lay.legend_y - 6; y < lay.legend_y + 10; ++y)
+                for (int x = lay.legend_x + lay.legend_w + 8; x < w; ++x)
+                    if (std::memcmp(at(img, x, y), at(ref.rgb, x, y), 3) != 0) return false;
+            return true;
+        };
+        CHECK(strip_matches(labels.back()));
+        CHECK(!strip_matches(legend_labels(max_mm + 1.0).back()));
+        fs::remove(rep + kind);
+    }
+    for (const std::string& f : {obj, outs.pnb, outs.report_json}) fs::remove(f);
+}
+
+TEST_CASE("bake: collapse of a bicubic bake (A + v B) stays within the reported collapse error") {
+    const BreathingModelView m = make_synthetic_model();
+    const Character c = character_from_vertices("template", m.vertices, m.triangles);
+    BakeOptions o;
+    o.table = TableChoice::Bicubic;
+    BakeResult r;
+    REQUIRE(bake_character(m, c, o, {}, r));
+    REQUIRE(r.report.table == "bicubic");
+    Loaded l;
+    load(r.pnb, l);
+    const uint32_t M = pn_baked_basis_count(&l.b), A = pn_baked_affected_count(&l.b);
+    float smin, smax, vmin, vmax;
+    pn_baked_ranges(&l.b, &smin, &smax, &vmin, &vmax);
+    std::vector<float> ca(size_t(A) * 3), cb(ca.size()), d(ca.size()), w(M);
+    double worst = 0, peak = 0;
+    for (float s : {0.f, 0.25f, 0.5f, 0.75f, 1.f}) {
+        REQUIRE(pn_collapse(&l.b, s, M, ca.data(), cb.data(), A) == PN_OK);
+        for (int i = 0; i < 23; ++i) {  // v off the report's grid of 65
+            const float v = vmin + (vmax - vmin) * (0.013f + 0.974f * i / 22.f);
+            pn_weights(&l.b, s, v, w.data(), M);
+            REQUIRE(pn_evaluate_sparse(&l.b, w.data(), M, 0, d.data(), 12, A) == PN_OK);
+            for (uint32_t x = 0; x < A; ++x) {
+                double e2 = 0, d2 = 0;
+                for (int k = 0; k < 3; ++k) {
+                    const double e = d[x * 3 + k] - (ca[x * 3 + k] + (double)v * cb[x * 3 + k]);
+                    e2 += e * e, d2 += (double)d[x * 3 + k] * d[x * 3 + k];
+                }
+                worst = std::max(worst, std::sqrt(e2) * 1e3), peak = std::max(peak, std::sqrt(d2) * 1e3);
+            }
+        }
+    }
+    MESSAGE("bicubic collapse: reported " << r.report.collapse_error_mm << " mm, measured " << worst << " mm off the grid, of "
+                                          << peak << " mm of motion");
+    CHECK(r.report.collapse_error_mm > 0);
+    CHECK(worst <= r.report.collapse_error_mm * 1.02 + 1e-4);
+    CHECK(r.report.collapse_error_mm < 0.25 * peak);  // a line through the breath, not noise
+    const std::string json = r.report.json();
+    CHECK(json.find("\"collapse_error_mm\"") != std::string::npos);
+    CHECK(r.report.text().find("collapse (pn_collapse, A + v B): max error") != std::string::npos);
 }
 
 namespace {
