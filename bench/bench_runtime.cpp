@@ -245,13 +245,15 @@ BENCHMARK(BM_Sparse)
     ->Args({PN_ISA_SCALAR, kI16, 20})
     ->Args({PN_ISA_SSE2, kI16, 20})
     ->Args({PN_ISA_AVX2, kI16, 20})
+    ->Args({PN_ISA_AVX512, kI16, 20})
     ->Args({PN_ISA_NEON, kI16, 20})
     ->Args({PN_ISA_SCALAR, kF32, 20})
     ->Args({PN_ISA_SSE2, kF32, 20})
     ->Args({PN_ISA_AVX2, kF32, 20})
+    ->Args({PN_ISA_AVX512, kF32, 20})
     ->Args({PN_ISA_NEON, kF32, 20})
     ->Args({PN_ISA_AUTO, kI16, 5});
-BENCHMARK(BM_DenseRest)->ArgName("isa")->Arg(PN_ISA_SCALAR)->Arg(PN_ISA_SSE2)->Arg(PN_ISA_AVX2)->Arg(PN_ISA_NEON);
+BENCHMARK(BM_DenseRest)->ArgName("isa")->Arg(PN_ISA_SCALAR)->Arg(PN_ISA_SSE2)->Arg(PN_ISA_AVX2)->Arg(PN_ISA_AVX512)->Arg(PN_ISA_NEON);
 BENCHMARK(BM_Collapsed);
 BENCHMARK(BM_MemcpyOutput);
 BENCHMARK(BM_Batch)->ArgName("npc")->Arg(1)->Arg(8)->Arg(64);
@@ -290,11 +292,11 @@ public:
 };
 
 std::string isa_label(const std::string& name) {
-    static const char* names[] = {"scalar", "sse2", "avx2", "neon"};
+    static const char* names[] = {"scalar", "sse2", "avx2", "neon", "avx512"};
     std::string out = name;
     const size_t auto_at = out.find("isa:255");
     if (auto_at != std::string::npos) out.replace(auto_at, 7, "isa:auto");
-    for (int i = 0; i < 4; ++i) {
+    for (int i = 0; i < 5; ++i) {
         const std::string key = "isa:" + std::to_string(i);
         const size_t at = out.find(key);
         if (at != std::string::npos) out.replace(at, key.size(), std::string("isa:") + names[i]);

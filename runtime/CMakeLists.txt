@@ -13,9 +13,11 @@ set_source_files_properties(kernels_scalar.cpp PROPERTIES COMPILE_OPTIONS "-fno-
 
 if(NOT PNEUMA_NO_SIMD)
   if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
-    target_sources(pneuma_runtime PRIVATE kernels_sse2.cpp kernels_avx2.cpp)
+    target_sources(pneuma_runtime PRIVATE kernels_sse2.cpp kernels_avx2.cpp kernels_avx512.cpp)
     set_source_files_properties(kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-    target_compile_definitions(pneuma_runtime PRIVATE PNEUMA_HAVE_SSE2 PNEUMA_HAVE_AVX2)
+    # Only this file may contain AVX-512 code; it runs after run-time detection (cpu.cpp).
+    set_source_files_properties(kernels_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mfma")
+    target_compile_definitions(pneuma_runtime PRIVATE PNEUMA_HAVE_SSE2 PNEUMA_HAVE_AVX2 PNEUMA_HAVE_AVX512)
   elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
     target_sources(pneuma_runtime PRIVATE kernels_neon.cpp)
     target_compile_definitions(pneuma_runtime PRIVATE PNEUMA_HAVE_NEON)

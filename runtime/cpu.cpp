@@ -15,6 +15,14 @@ const Kernels* kernels_for(pn_isa isa) {
 #if defined(PNEUMA_HAVE_AVX2)
         case PN_ISA_AVX2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? &kAvx2Kernels : nullptr;
 #endif
+#if defined(PNEUMA_HAVE_AVX512)
+        // libgcc's cpuinfo reports AVX-512 only when the OS saves the zmm and mask state (XCR0).
+        case PN_ISA_AVX512:
+            return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                           __builtin_cpu_supports("avx512vl")
+                       ? &kAvx512Kernels
+                       : nullptr;
+#endif
 #if defined(PNEUMA_HAVE_NEON)
         case PN_ISA_NEON: return &kNeonKernels;
 #endif
@@ -26,7 +34,7 @@ const Kernels* detect() {
 #if defined(PNEUMA_HAVE_AVX2)
     __builtin_cpu_init();  // may run before the constructors that normally do this
 #endif
-    for (pn_isa isa : {PN_ISA_AVX2, PN_ISA_NEON, PN_ISA_SSE2})
+    for (pn_isa isa : {PN_ISA_AVX512, PN_ISA_AVX2, PN_ISA_NEON, PN_ISA_SSE2})
         if (const Kernels* k = kernels_for(isa)) return k;
     return &kScalarKernels;
 }
@@ -69,6 +77,7 @@ const char* pn_isa_name(pn_isa isa) {
         case PN_ISA_SSE2: return "sse2";
         case PN_ISA_AVX2: return "avx2+fma";
         case PN_ISA_NEON: return "neon";
+        case PN_ISA_AVX512: return "avx512";
         case PN_ISA_AUTO: return "auto";
     }
     return "unknown";

@@ -54,6 +54,9 @@ extern const Kernels kSse2Kernels;
 #if defined(PNEUMA_HAVE_AVX2)
 extern const Kernels kAvx2Kernels;
 #endif
+#if defined(PNEUMA_HAVE_AVX512)
+extern const Kernels kAvx512Kernels;
+#endif
 #if defined(PNEUMA_HAVE_NEON)
 extern const Kernels kNeonKernels;
 #endif

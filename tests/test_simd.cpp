@@ -1,7 +1,7 @@
 // Every SIMD kernel set equals the scalar reference on random and edge inputs.
 // Stated bound: |simd - scalar| <= 1e-6 * (sum_m |w_m| * max_abs_m + |rest|) (+1e-12) per coordinate.
-// SSE2 keeps the scalar's multiply-then-add order and is bit-identical; AVX2 and NEON fuse
-// the multiply-add, which differs by at most one rounding per basis.
+// SSE2 keeps the scalar's multiply-then-add order and is bit-identical; AVX2, AVX-512 and NEON
+// fuse the multiply-add, which differs by at most one rounding per basis.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -26,7 +26,7 @@ struct IsaGuard {
 
 std::vector<pn_isa> simd_isas() {
     std::vector<pn_isa> out;
-    for (pn_isa i : {PN_ISA_SSE2, PN_ISA_AVX2, PN_ISA_NEON})
+    for (pn_isa i : {PN_ISA_SSE2, PN_ISA_AVX2, PN_ISA_AVX512, PN_ISA_NEON})
         if (pn_isa_supported(i)) out.push_back(i);
     return out;
 }
@@ -38,6 +38,10 @@ TEST_CASE("kernel sets present in this build") {
     MESSAGE("active kernels: " << std::string(pn_isa_name(pn_active_isa())) << "; SIMD sets tested: " << simd_isas().size());
 #if defined(__x86_64__) && !defined(PNEUMA_TEST_NO_SIMD)
     CHECK(pn_isa_supported(PN_ISA_SSE2));
+    if (!pn_isa_supported(PN_ISA_AVX512))
+        MESSAGE("this CPU has no AVX-512 F+BW+VL: the AVX-512 kernel set is skipped (not tested here)");
+    else
+        CHECK(pn_active_isa() == PN_ISA_AVX512);  // detection prefers the widest set
 #endif
     CHECK(pn_set_isa((pn_isa)77) == PN_ERROR_INVALID_ARGUMENT);
 }

@@ -192,6 +192,7 @@ typedef enum pn_isa {
     PN_ISA_SSE2 = 1,
     PN_ISA_AVX2 = 2, /* AVX2 + FMA */
     PN_ISA_NEON = 3,
+    PN_ISA_AVX512 = 4, /* AVX-512 F + BW + VL (with FMA) */
     PN_ISA_AUTO = 255
 } pn_isa;
 
