@@ -1,10 +1,11 @@
 find_package(benchmark CONFIG REQUIRED)
 
 # Runtime kernels against each other and against the machine's limits (roofline table).
-add_executable(pneuma_bench bench_runtime.cpp roofline.cpp)
+add_executable(pneuma_bench bench_runtime.cpp roofline.cpp roofline_avx512.cpp)
 target_link_libraries(pneuma_bench PRIVATE pneuma::runtime pneuma::baker_core benchmark::benchmark)
 # The machine-limit probes need AVX2+FMA code; they run only where the CPU has it.
 set_source_files_properties(roofline.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+set_source_files_properties(roofline_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f")
 
 # pneuma_bench_vulkan: the GPU evaluator (lavapipe here; scripts/gpu-bench.sh on a real GPU).
 if(PNEUMA_BUILD_VULKAN)

@@ -2,7 +2,7 @@
 // M = 20 bases and 35% of its vertices affected, plus the machine's limits (triad bandwidth,
 // FMA throughput, memcpy), and a roofline table printed after the runs.
 //
-// Which wins where: AVX2+FMA wins every kernel on x86-64 that has it; SSE2 is the baseline
+// Which wins where: AVX-512 wins every kernel on x86-64 that has it, then AVX2+FMA; SSE2 is the baseline
 // fallback; int16 storage halves the bytes of float32 and wins once the bases leave L1;
 // batching wins when several NPCs share an asset (basis values converted once per 4 NPCs).
 #include <benchmark/benchmark.h>
@@ -23,6 +23,8 @@
 namespace pneuma_bench {
 void triad(float* a, const float* b, const float* c, float s, size_t n);
 float fma_peak(size_t iterations, float seed);
+void triad_avx512(float* a, const float* b, const float* c, float s, size_t n);
+float fma_peak_avx512(size_t iterations, float seed);
 }  // namespace pneuma_bench
 
 namespace {
@@ -237,6 +239,32 @@ void BM_FmaPeak(benchmark::State& st) {
     set_counters(st, 0, double(iters) * 80);
 }
 
+// The same limits with 512-bit vectors (the AVX-512 kernels' roofline).
+void BM_Triad512(benchmark::State& st) {
+    if (!__builtin_cpu_supports("avx512f")) {
+        st.SkipWithError("no AVX-512F");
+        return;
+    }
+    const size_t n = (size_t)st.range(0) / 12;
+    std::vector<float> a(n), b(n, 1.f), c(n, 2.f);
+    for (auto _ : st) {
+        pneuma_bench::triad_avx512(a.data(), b.data(), c.data(), 0.5f, n);
+        benchmark::DoNotOptimize(a.data());
+        benchmark::ClobberMemory();
+    }
+    set_counters(st, double(n) * 12, double(n));
+}
+
+void BM_FmaPeak512(benchmark::State& st) {
+    if (!__builtin_cpu_supports("avx512f")) {
+        st.SkipWithError("no AVX-512F");
+        return;
+    }
+    const size_t iters = 100000;
+    for (auto _ : st) benchmark::DoNotOptimize(pneuma_bench::fma_peak_avx512(iters, 1.f));
+    set_counters(st, 0, double(iters) * 160);
+}
+
 constexpr int kI16 = PN_STORAGE_INT16, kF32 = PN_STORAGE_FLOAT32;
 
 BENCHMARK(BM_NaiveDense);
@@ -261,6 +289,8 @@ BENCHMARK(BM_SingleCalls)->ArgName("npc")->Arg(64);
 BENCHMARK(BM_Weights);
 BENCHMARK(BM_Triad)->ArgName("bytes")->Arg(512 << 10)->Arg(96 << 20);
 BENCHMARK(BM_FmaPeak);
+BENCHMARK(BM_Triad512)->ArgName("bytes")->Arg(512 << 10);
+BENCHMARK(BM_FmaPeak512);
 
 // Collects every run so the roofline table can be printed after the console output.
 class Collector : public benchmark::ConsoleReporter {
@@ -320,33 +350,65 @@ int main(int argc, char** argv) {
     const Collector::Row* tri = find("BM_Triad/bytes:524288");
     const Collector::Row* dram = find("BM_Triad/bytes:100663296");
     const Collector::Row* fma = find("BM_FmaPeak");
+    const Collector::Row* tri512 = find("BM_Triad512/bytes:524288");
+    const Collector::Row* fma512 = find("BM_FmaPeak512");
     if (!tri || !fma) {
         std::printf("\n(roofline table needs BM_Triad/bytes:524288 and BM_FmaPeak in the same run)\n");
         return 0;
     }
-    const double bw = tri->bytes / tri->seconds_per_call, madd_rate = fma->madds / fma->seconds_per_call;
-    std::printf("\nMachine limits: triad %.1f GB/s at 512 KiB (kernel working set), %s; FMA %.1f G multiply-adds/s\n",
-                bw / 1e9, dram ? (std::to_string(dram->bytes / dram->seconds_per_call / 1e9).substr(0, 5) + " GB/s at 96 MiB (DRAM)").c_str() : "DRAM triad not run",
-                madd_rate / 1e9);
-    std::printf("Roofline bound = max(bytes / triad bandwidth, multiply-adds / FMA rate); fraction = bound / measured.\n\n");
-    std::printf("%-44s %12s %10s %12s %12s %9s\n", "benchmark", "time/call", "KiB", "Mmadds", "bound", "fraction");
+    struct Limits {
+        double bw = 0, madd_rate = 0;
+        double bound(const Collector::Row& r) const { return std::max(r.bytes / bw, r.madds / madd_rate); }
+    };
+    const Limits l2{tri->bytes / tri->seconds_per_call, fma->madds / fma->seconds_per_call};
+    // The widest ISA's limits: the larger of the 256- and 512-bit measurements (a bound must
+    // not be looser than the fastest code this machine runs).
+    const bool have512 = tri512 && fma512;
+    const Limits l5 = have512 ? Limits{std::max(l2.bw, tri512->bytes / tri512->seconds_per_call),
+                                       std::max(l2.madd_rate, fma512->madds / fma512->seconds_per_call)}
+                              : l2;
+    std::printf("\nMachine limits (AVX2): triad %.1f GB/s at 512 KiB (kernel working set), %s; FMA %.1f G multiply-adds/s\n",
+                l2.bw / 1e9, dram ? (std::to_string(dram->bytes / dram->seconds_per_call / 1e9).substr(0, 5) + " GB/s at 96 MiB (DRAM)").c_str() : "DRAM triad not run",
+                l2.madd_rate / 1e9);
+    if (have512)
+        std::printf("Machine limits (AVX-512): triad %.1f GB/s at 512 KiB; FMA %.1f G multiply-adds/s (widest: max of both)\n",
+                    tri512->bytes / tri512->seconds_per_call / 1e9, fma512->madds / fma512->seconds_per_call / 1e9);
+    else
+        std::printf("Machine limits (AVX-512): not measured (CPU without AVX-512F); the widest bound is the AVX2 one\n");
+    std::printf("Roofline bound = max(bytes / triad bandwidth, multiply-adds / FMA rate); fraction = bound / measured;\n"
+                "'avx2' columns use the AVX2 limits, 'widest' columns the widest ISA's limits.\n\n");
+    std::printf("%-44s %12s %8s %8s %11s %6s %11s %6s\n", "benchmark", "time/call", "KiB", "Mmadds", "bound avx2", "frac",
+                "bound wide", "frac");
     for (const std::string& n : rep.order) {
         const Collector::Row& r = rep.rows[n];
         if (r.error || n.rfind("BM_Triad", 0) == 0 || n.rfind("BM_FmaPeak", 0) == 0 || n.rfind("BM_Weights", 0) == 0) continue;
-        const double bound = std::max(r.bytes / bw, r.madds / madd_rate);
-        std::printf("%-44s %10.2f us %10.1f %12.3f %9.2f us %8.0f%%\n", isa_label(n).c_str(), r.seconds_per_call * 1e6,
-                    r.bytes / 1024, r.madds / 1e6, bound * 1e6, 100 * bound / r.seconds_per_call);
+        const double b2 = l2.bound(r), b5 = l5.bound(r);
+        std::printf("%-44s %10.2f us %8.1f %8.3f %8.2f us %5.0f%% %8.2f us %5.0f%%\n", isa_label(n).c_str(),
+                    r.seconds_per_call * 1e6, r.bytes / 1024, r.madds / 1e6, b2 * 1e6, 100 * b2 / r.seconds_per_call,
+                    b5 * 1e6, 100 * b5 / r.seconds_per_call);
     }
-    // Targets of the runtime issue, as ratios within this one run.
+    // Targets of the runtime issue, as ratios within this one run. The best single-character
+    // path is the fastest full (k = 20) sparse evaluation over the SIMD sets and storages.
     auto t = [&](const char* n) { const Collector::Row* r = find(n); return r ? r->seconds_per_call : 0.0; };
-    const double naive = t("BM_NaiveDense"), best_i16 = t("BM_Sparse/isa:2/storage:1/k:20"), best_f32 = t("BM_Sparse/isa:2/storage:0/k:20");
-    const double best = best_i16 > 0 && (best_f32 == 0 || best_i16 < best_f32) ? best_i16 : best_f32;
-    const std::string best_name = best == best_i16 ? "BM_Sparse/isa:2/storage:1/k:20" : "BM_Sparse/isa:2/storage:0/k:20";
+    const double naive = t("BM_NaiveDense");
+    std::string best_name;
+    double best = 0;
+    for (const char* n : {"BM_Sparse/isa:2/storage:1/k:20", "BM_Sparse/isa:2/storage:0/k:20", "BM_Sparse/isa:4/storage:1/k:20",
+                          "BM_Sparse/isa:4/storage:0/k:20"}) {
+        const double x = t(n);
+        if (x > 0 && (best == 0 || x < best)) best = x, best_name = n;
+    }
     std::printf("\nTargets (ratios measured in this run):\n");
     if (best > 0) {
         const Collector::Row& r = rep.rows[best_name];
-        const double bound = std::max(r.bytes / bw, r.madds / madd_rate);
-        std::printf("  best single-character path (%s): %.0f%% of its roofline bound (target >= 70%%)\n", isa_label(best_name).c_str(), 100 * bound / best);
+        std::printf("  best single-character path (%s): %.0f%% of its roofline bound at the widest ISA's limits, %.0f%% at the AVX2 limits (target >= 70%%)\n",
+                    isa_label(best_name).c_str(), 100 * l5.bound(r) / best, 100 * l2.bound(r) / best);
+        std::printf("  every full sparse path at the widest limits:");
+        for (const char* n : {"BM_Sparse/isa:2/storage:1/k:20", "BM_Sparse/isa:4/storage:1/k:20", "BM_Sparse/isa:2/storage:0/k:20",
+                              "BM_Sparse/isa:4/storage:0/k:20"})
+            if (const Collector::Row* f = find(n))
+                std::printf(" %s %.0f%%", isa_label(n).c_str() + 10, 100 * l5.bound(*f) / f->seconds_per_call);
+        std::printf("\n");
         std::printf("  best single-character path vs naive dense loop: %.1fx faster (target >= 10x)\n", naive / best);
     }
     if (t("BM_Collapsed") > 0 && t("BM_MemcpyOutput") > 0)

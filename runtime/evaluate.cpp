@@ -25,6 +25,10 @@ bool stride_ok(size_t stride) { return stride >= 12 && stride % 4 == 0; }
 // Writes k floats into eff (k <= basis_count <= 1024 is bounded by the loader, but the stack
 // buffer is kept small: callers process at most kWeightChunk bases per pass).
 constexpr uint32_t kWeightChunk = 64;
+// Bases per converted block in the batch path: 40 x 96 floats = 15 KiB of stack.
+constexpr uint32_t kConvertBases = 40;
+// NPCs whose scaled weights are kept while their blocks are converted: 16 x 40 floats.
+constexpr uint32_t kConvertNpcs = 16;
 
 struct Planes {
     const void* data;
@@ -213,6 +217,15 @@ pn_result pn_evaluate_sparse(const pn_baked* b, const float* weights, uint32_t k
     if (out_count < b->info->affected_count) return PN_ERROR_BUFFER_TOO_SMALL;
     const Kernels& kern = active_kernels();
     const Planes p = planes_of(*b, flags);
+    // Packed output and a fused kernel (AVX-512): one pass, no tile round trip.
+    const SparsePackedFn fused = p.i16 ? kern.sparse_packed_i16 : kern.sparse_packed_f32;
+    if (fused && out_stride == 12 && k <= kWeightChunk) {
+        float eff[kWeightChunk];
+        for (uint32_t m = 0; m < k; ++m)
+            eff[m] = weights[m] * (p.i16 ? ((flags & PN_EVAL_NORMALS) ? b->basis_info[m].normal_scale : b->basis_info[m].scale) : 1.f);
+        fused(p.data, p.block_stride, eff, k, b->info->affected_count, out);
+        return PN_OK;
+    }
     alignas(64) float tile[3 * kTile];
     for (uint32_t slot = 0; slot < b->info->affected_count; slot += kTile) {
         const uint32_t n = b->info->affected_count - slot < kTile ? b->info->affected_count - slot : kTile;
@@ -242,6 +255,34 @@ pn_result pn_evaluate_batch(const pn_baked* b, const float* weights, uint32_t we
     const Kernels& kern = active_kernels();
     const Planes p = planes_of(*b, 0);
     alignas(64) float tile[kBatchGroup * 3 * kTile];
+    if (p.i16 && kern.convert_i16 && k <= kConvertBases && npc_count > kBatchGroup) {
+        // Block-major with a converted copy (AVX-512): each 32-slot int16 block of the first k
+        // bases is converted to float once into L1, and every group of NPCs runs the float32
+        // kernel on it, with each basis' scale folded into its weights. Same products and
+        // summation order as the int16 kernel.
+        alignas(64) float conv[kConvertBases * 3 * PN_BLOCK_SLOTS];
+        float eff[kConvertNpcs * kConvertBases];
+        for (uint32_t c0 = 0; c0 < npc_count; c0 += kConvertNpcs) {  // chunks of NPCs: weights scaled once
+            const uint32_t chunk = npc_count - c0 < kConvertNpcs ? npc_count - c0 : kConvertNpcs;
+            for (uint32_t g = 0; g < chunk; ++g)
+                for (uint32_t m = 0; m < k; ++m)
+                    eff[g * k + m] = weights[(size_t)(c0 + g) * weight_stride + m] * b->basis_info[m].scale;
+            for (uint32_t slot = 0; slot < b->info->affected_count; slot += PN_BLOCK_SLOTS) {
+                const uint32_t n =
+                    b->info->affected_count - slot < PN_BLOCK_SLOTS ? b->info->affected_count - slot : PN_BLOCK_SLOTS;
+                kern.convert_i16((const int16_t*)p.data + (size_t)(slot / PN_BLOCK_SLOTS) * p.block_stride, conv,
+                                 (size_t)k * 3 * PN_BLOCK_SLOTS);
+                for (uint32_t g0 = 0; g0 < chunk; g0 += kBatchGroup) {
+                    const uint32_t group = chunk - g0 < kBatchGroup ? chunk - g0 : kBatchGroup;
+                    kern.batch_f32(conv, (size_t)k * 3 * PN_BLOCK_SLOTS, eff + g0 * k, k, group, 0, PN_BLOCK_SLOTS, tile);
+                    for (uint32_t g = 0; g < group; ++g)
+                        store_sparse(kern, tile + (size_t)g * 3 * kTile, n,
+                                     (float*)((char*)out + npc_stride * (c0 + g0 + g)), out_stride, slot);
+                }
+            }
+        }
+        return PN_OK;
+    }
     // Tile-major: each tile of every basis is read from memory once and reused from L1 by all NPCs.
     for (uint32_t slot = 0; slot < b->info->affected_count; slot += kTile) {
         const uint32_t n = b->info->affected_count - slot < kTile ? b->info->affected_count - slot : kTile;

@@ -37,6 +37,16 @@ using AxpyFn = void (*)(const float* a, const float* b, float v, float* out, siz
 using StoreTileFn = void (*)(const float* tile, uint32_t n, const float* rest, size_t rest_stride, float* out,
                              size_t out_stride);
 
+// Optional fused sparse evaluation (null where an ISA has none): for slots [0, count) of the
+// blocked planes, writes packed float3 out[3 s + c] = sum over m < k of w[m] * value(s, m, c),
+// exactly count * 3 floats, with the same summation order as AccumulateFn (so the same results).
+using SparsePackedFn = void (*)(const void* bases, size_t block_stride, const float* w, uint32_t k, uint32_t count,
+                                float* out);
+
+// Optional (null where an ISA has none): out[i] = (float)in[i] for i < n (n a multiple of
+// PN_BLOCK_SLOTS). The batch path converts an int16 block once for all NPCs with it.
+using ConvertI16Fn = void (*)(const int16_t* in, float* out, size_t n);
+
 struct Kernels {
     pn_isa isa;
     AccumulateFn accumulate_f32;
@@ -45,6 +55,9 @@ struct Kernels {
     AccumulateBatchFn batch_i16;
     AxpyFn axpy;
     StoreTileFn store_tile;
+    SparsePackedFn sparse_packed_f32 = nullptr;
+    SparsePackedFn sparse_packed_i16 = nullptr;
+    ConvertI16Fn convert_i16 = nullptr;
 };
 
 extern const Kernels kScalarKernels;

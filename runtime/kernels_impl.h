@@ -132,7 +132,7 @@ struct KernelSet {
     }
 
     static constexpr Kernels make(pn_isa isa) {
-        return Kernels{isa, &accumulate<false>, &accumulate<true>, &batch<false>, &batch<true>, &axpy, &store_tile};
+        return Kernels{isa, &accumulate<false>, &accumulate<true>, &batch<false>, &batch<true>, &axpy, &store_tile, nullptr, nullptr, nullptr};
     }
 };
 

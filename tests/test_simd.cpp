@@ -96,8 +96,8 @@ TEST_CASE("SIMD equals scalar: edge counts, unaligned buffers, batch, LOD, norma
                         }
                     }
                 }
-            // batch: group sizes 1..9 on every kernel set vs scalar single calls
-            for (uint32_t npc : {1u, 2u, 4u, 5u, 9u}) {
+            // batch: group sizes 1..37 on every kernel set vs scalar single calls
+            for (uint32_t npc : {1u, 2u, 4u, 5u, 9u, 37u}) {  // 37: chunks of 16 NPCs + a partial group
                 std::vector<float> ws(size_t(npc) * M);
                 for (uint32_t n = 0; n < npc; ++n) pn_weights(&a.baked, n * 0.13f, n * 0.4f - 1.f, &ws[n * M], M);
                 REQUIRE(pn_set_isa(PN_ISA_SCALAR) == PN_OK);
