@@ -25,9 +25,9 @@ bool stride_ok(size_t stride) { return stride >= 12 && stride % 4 == 0; }
 // Writes k floats into eff (k <= basis_count <= 1024 is bounded by the loader, but the stack
 // buffer is kept small: callers process at most kWeightChunk bases per pass).
 constexpr uint32_t kWeightChunk = 64;
-// Bases per converted block in the batch path: 40 x 96 floats = 15 KiB of stack.
-constexpr uint32_t kConvertBases = 40;
-// NPCs whose scaled weights are kept while their blocks are converted: 16 x 40 floats.
+// Bases per converted block in the batch path: 32 x 96 floats = 12 KiB of stack.
+constexpr uint32_t kConvertBases = 32;
+// NPCs whose scaled weights are kept while their blocks are converted: 16 x 32 floats.
 constexpr uint32_t kConvertNpcs = 16;
 
 struct Planes {
