@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <string>
@@ -301,6 +302,9 @@ public:
     };
     std::map<std::string, Row> rows;
     std::vector<std::string> order;
+    // PNEUMA_BENCH_TIME=cpu: the roofline uses CPU time instead of wall time (on a shared
+    // machine, wall time also counts the slices other processes ran in).
+    bool use_cpu_time = [] { const char* e = std::getenv("PNEUMA_BENCH_TIME"); return e && std::string(e) == "cpu"; }();
     void ReportRuns(const std::vector<Run>& runs) override {
         ConsoleReporter::ReportRuns(runs);
         for (const Run& r : runs) {
@@ -310,7 +314,7 @@ public:
             row.error = r.error_occurred;
             if (!row.error && r.iterations > 0) {
                 // Aggregates keep the per-repetition iteration count, so this is the median per call too.
-                row.seconds_per_call = r.real_accumulated_time / double(r.iterations);
+                row.seconds_per_call = (use_cpu_time ? r.cpu_accumulated_time : r.real_accumulated_time) / double(r.iterations);
                 auto get = [&](const char* k) { auto it = r.counters.find(k); return it == r.counters.end() ? 0.0 : double(it->second); };
                 row.bytes = get("bytes");
                 row.madds = get("madds");
@@ -375,6 +379,7 @@ int main(int argc, char** argv) {
                     tri512->bytes / tri512->seconds_per_call / 1e9, fma512->madds / fma512->seconds_per_call / 1e9);
     else
         std::printf("Machine limits (AVX-512): not measured (CPU without AVX-512F); the widest bound is the AVX2 one\n");
+    std::printf("Times: %s (PNEUMA_BENCH_TIME=cpu selects CPU time).\n", rep.use_cpu_time ? "CPU time per call" : "wall time per call");
     std::printf("Roofline bound = max(bytes / triad bandwidth, multiply-adds / FMA rate); fraction = bound / measured;\n"
                 "'avx2' columns use the AVX2 limits, 'widest' columns the widest ISA's limits.\n\n");
     std::printf("%-44s %12s %8s %8s %11s %6s %11s %6s\n", "benchmark", "time/call", "KiB", "Mmadds", "bound avx2", "frac",

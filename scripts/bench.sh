@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds and runs the runtime benchmarks with 5 repetitions; the roofline table uses medians.
 # BENCH=clip runs only the breath clip benchmarks (sampling and per-NPC update), BENCH=runtime only the kernels.
+# PNEUMA_BENCH_TIME=cpu makes the roofline table use CPU time instead of wall time (shared machines).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
