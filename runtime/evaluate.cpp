@@ -252,6 +252,9 @@ pn_result pn_evaluate_batch(const pn_baked* b, const float* weights, uint32_t we
     pn_result r = check_batch(b, weights, weight_stride, k, npc_count, out, out_stride);
     if (r != PN_OK || npc_count == 0) return r;
     if (npc_count > 1 && npc_stride < out_stride * b->info->affected_count) return PN_ERROR_INVALID_ARGUMENT;
+    // One NPC is a single evaluation: the single-character kernels keep more accumulators in
+    // flight than a batch group of one (same products, same order).
+    if (npc_count == 1) return pn_evaluate_sparse(b, weights, k, 0, out, out_stride, b->info->affected_count);
     const Kernels& kern = active_kernels();
     const Planes p = planes_of(*b, 0);
     alignas(64) float tile[kBatchGroup * 3 * kTile];
