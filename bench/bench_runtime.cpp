@@ -288,10 +288,14 @@ BENCHMARK(BM_MemcpyOutput);
 BENCHMARK(BM_Batch)->ArgName("npc")->Arg(1)->Arg(8)->Arg(64);
 BENCHMARK(BM_SingleCalls)->ArgName("npc")->Arg(64);
 BENCHMARK(BM_Weights);
-BENCHMARK(BM_Triad)->ArgName("bytes")->Arg(512 << 10)->Arg(96 << 20);
-BENCHMARK(BM_FmaPeak);
-BENCHMARK(BM_Triad512)->ArgName("bytes")->Arg(512 << 10);
-BENCHMARK(BM_FmaPeak512);
+// A machine limit is a maximum: the roofline takes the fastest repetition of these (the
+// kernels keep their medians), so load from other processes loosens the bounds, and so
+// inflates the fractions, less than with medians.
+double fastest(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); }
+BENCHMARK(BM_Triad)->ArgName("bytes")->Arg(512 << 10)->Arg(96 << 20)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_FmaPeak)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_Triad512)->ArgName("bytes")->Arg(512 << 10)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_FmaPeak512)->ComputeStatistics("fastest", fastest);
 
 // Collects every run so the roofline table can be printed after the console output.
 class Collector : public benchmark::ConsoleReporter {
@@ -308,12 +312,14 @@ public:
     void ReportRuns(const std::vector<Run>& runs) override {
         ConsoleReporter::ReportRuns(runs);
         for (const Run& r : runs) {
-            if (r.run_type == Run::RT_Aggregate && r.aggregate_name != "median") continue;
             const std::string name = r.run_name.str();
+            const bool limit = name.rfind("BM_Triad", 0) == 0 || name.rfind("BM_FmaPeak", 0) == 0;
+            if (r.run_type == Run::RT_Aggregate && r.aggregate_name != (limit ? "fastest" : "median")) continue;
             Row row;
             row.error = r.error_occurred;
             if (!row.error && r.iterations > 0) {
-                // Aggregates keep the per-repetition iteration count, so this is the median per call too.
+                // Aggregates keep the per-repetition iteration count, so this is the median (or
+                // fastest) per call too.
                 row.seconds_per_call = (use_cpu_time ? r.cpu_accumulated_time : r.real_accumulated_time) / double(r.iterations);
                 auto get = [&](const char* k) { auto it = r.counters.find(k); return it == r.counters.end() ? 0.0 : double(it->second); };
                 row.bytes = get("bytes");
@@ -379,7 +385,8 @@ int main(int argc, char** argv) {
                     tri512->bytes / tri512->seconds_per_call / 1e9, fma512->madds / fma512->seconds_per_call / 1e9);
     else
         std::printf("Machine limits (AVX-512): not measured (CPU without AVX-512F); the widest bound is the AVX2 one\n");
-    std::printf("Times: %s (PNEUMA_BENCH_TIME=cpu selects CPU time).\n", rep.use_cpu_time ? "CPU time per call" : "wall time per call");
+    std::printf("Times: %s (PNEUMA_BENCH_TIME=cpu selects CPU time); kernels: median repetition, limits: fastest.\n",
+                rep.use_cpu_time ? "CPU time per call" : "wall time per call");
     std::printf("Roofline bound = max(bytes / triad bandwidth, multiply-adds / FMA rate); fraction = bound / measured;\n"
                 "'avx2' columns use the AVX2 limits, 'widest' columns the widest ISA's limits.\n\n");
     std::printf("%-44s %12s %8s %8s %11s %6s %11s %6s\n", "benchmark", "time/call", "KiB", "Mmadds", "bound avx2", "frac",
