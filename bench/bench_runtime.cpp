@@ -268,7 +268,13 @@ void BM_FmaPeak512(benchmark::State& st) {
 
 constexpr int kI16 = PN_STORAGE_INT16, kF32 = PN_STORAGE_FLOAT32;
 
-BENCHMARK(BM_NaiveDense);
+// "fastest" (the fastest of the repetitions) is computed for every benchmark: the machine
+// limits always use it (a limit is a maximum, so load from other processes loosens the
+// bounds less than with medians), the kernels use their medians in the table and both in
+// the targets (the fastest repetition is the least disturbed on a shared machine).
+double fastest(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); }
+
+BENCHMARK(BM_NaiveDense)->ComputeStatistics("fastest", fastest);
 BENCHMARK(BM_Sparse)
     ->ArgNames({"isa", "storage", "k"})
     ->Args({PN_ISA_SCALAR, kI16, 20})
@@ -281,17 +287,14 @@ BENCHMARK(BM_Sparse)
     ->Args({PN_ISA_AVX2, kF32, 20})
     ->Args({PN_ISA_AVX512, kF32, 20})
     ->Args({PN_ISA_NEON, kF32, 20})
-    ->Args({PN_ISA_AUTO, kI16, 5});
-BENCHMARK(BM_DenseRest)->ArgName("isa")->Arg(PN_ISA_SCALAR)->Arg(PN_ISA_SSE2)->Arg(PN_ISA_AVX2)->Arg(PN_ISA_AVX512)->Arg(PN_ISA_NEON);
-BENCHMARK(BM_Collapsed);
-BENCHMARK(BM_MemcpyOutput);
-BENCHMARK(BM_Batch)->ArgName("npc")->Arg(1)->Arg(8)->Arg(64);
-BENCHMARK(BM_SingleCalls)->ArgName("npc")->Arg(64);
-BENCHMARK(BM_Weights);
-// A machine limit is a maximum: the roofline takes the fastest repetition of these (the
-// kernels keep their medians), so load from other processes loosens the bounds, and so
-// inflates the fractions, less than with medians.
-double fastest(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); }
+    ->Args({PN_ISA_AUTO, kI16, 5})
+    ->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_DenseRest)->ArgName("isa")->Arg(PN_ISA_SCALAR)->Arg(PN_ISA_SSE2)->Arg(PN_ISA_AVX2)->Arg(PN_ISA_AVX512)->Arg(PN_ISA_NEON)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_Collapsed)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_MemcpyOutput)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_Batch)->ArgName("npc")->Arg(1)->Arg(8)->Arg(64)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_SingleCalls)->ArgName("npc")->Arg(64)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_Weights)->ComputeStatistics("fastest", fastest);
 BENCHMARK(BM_Triad)->ArgName("bytes")->Arg(512 << 10)->Arg(96 << 20)->ComputeStatistics("fastest", fastest);
 BENCHMARK(BM_FmaPeak)->ComputeStatistics("fastest", fastest);
 BENCHMARK(BM_Triad512)->ArgName("bytes")->Arg(512 << 10)->ComputeStatistics("fastest", fastest);
@@ -304,7 +307,8 @@ public:
         double seconds_per_call = 0, bytes = 0, madds = 0, items = 1;
         bool error = false;
     };
-    std::map<std::string, Row> rows;
+    std::map<std::string, Row> rows;       // kernels: median repetition; limits: fastest
+    std::map<std::string, Row> fast_rows;  // every benchmark: fastest repetition
     std::vector<std::string> order;
     // PNEUMA_BENCH_TIME=cpu: the roofline uses CPU time instead of wall time (on a shared
     // machine, wall time also counts the slices other processes ran in).
@@ -314,7 +318,10 @@ public:
         for (const Run& r : runs) {
             const std::string name = r.run_name.str();
             const bool limit = name.rfind("BM_Triad", 0) == 0 || name.rfind("BM_FmaPeak", 0) == 0;
-            if (r.run_type == Run::RT_Aggregate && r.aggregate_name != (limit ? "fastest" : "median")) continue;
+            const bool agg = r.run_type == Run::RT_Aggregate;
+            if (agg && r.aggregate_name != "median" && r.aggregate_name != "fastest") continue;
+            const bool to_fast = !agg || r.aggregate_name == "fastest";
+            const bool to_main = !agg || r.aggregate_name == (limit ? "fastest" : "median");
             Row row;
             row.error = r.error_occurred;
             if (!row.error && r.iterations > 0) {
@@ -325,8 +332,9 @@ public:
                 row.bytes = get("bytes");
                 row.madds = get("madds");
             }
-            if (!rows.count(name)) order.push_back(name);
-            rows[name] = row;
+            if (!rows.count(name) && !fast_rows.count(name)) order.push_back(name);
+            if (to_main) rows[name] = row;
+            if (to_fast) fast_rows[name] = row;
         }
     }
 };
@@ -399,33 +407,43 @@ int main(int argc, char** argv) {
                     r.seconds_per_call * 1e6, r.bytes / 1024, r.madds / 1e6, b2 * 1e6, 100 * b2 / r.seconds_per_call,
                     b5 * 1e6, 100 * b5 / r.seconds_per_call);
     }
-    // Targets of the runtime issue, as ratios within this one run. The best single-character
-    // path is the fastest full (k = 20) sparse evaluation over the SIMD sets and storages.
-    auto t = [&](const char* n) { const Collector::Row* r = find(n); return r ? r->seconds_per_call : 0.0; };
-    const double naive = t("BM_NaiveDense");
-    std::string best_name;
-    double best = 0;
-    for (const char* n : {"BM_Sparse/isa:2/storage:1/k:20", "BM_Sparse/isa:2/storage:0/k:20", "BM_Sparse/isa:4/storage:1/k:20",
-                          "BM_Sparse/isa:4/storage:0/k:20"}) {
-        const double x = t(n);
-        if (x > 0 && (best == 0 || x < best)) best = x, best_name = n;
-    }
-    std::printf("\nTargets (ratios measured in this run):\n");
-    if (best > 0) {
-        const Collector::Row& r = rep.rows[best_name];
-        std::printf("  best single-character path (%s): %.0f%% of its roofline bound at the widest ISA's limits, %.0f%% at the AVX2 limits (target >= 70%%)\n",
-                    isa_label(best_name).c_str(), 100 * l5.bound(r) / best, 100 * l2.bound(r) / best);
-        std::printf("  every full sparse path at the widest limits:");
-        for (const char* n : {"BM_Sparse/isa:2/storage:1/k:20", "BM_Sparse/isa:4/storage:1/k:20", "BM_Sparse/isa:2/storage:0/k:20",
-                              "BM_Sparse/isa:4/storage:0/k:20"})
-            if (const Collector::Row* f = find(n))
-                std::printf(" %s %.0f%%", isa_label(n).c_str() + 10, 100 * l5.bound(*f) / f->seconds_per_call);
-        std::printf("\n");
-        std::printf("  best single-character path vs naive dense loop: %.1fx faster (target >= 10x)\n", naive / best);
-    }
-    if (t("BM_Collapsed") > 0 && t("BM_MemcpyOutput") > 0)
-        std::printf("  collapsed A + v*B vs memcpy of its output: %.2fx the memcpy time (target <= 1.5x)\n", t("BM_Collapsed") / t("BM_MemcpyOutput"));
-    if (t("BM_Batch/npc:64") > 0 && t("BM_SingleCalls/npc:64") > 0)
-        std::printf("  batched 64 NPCs vs 64 single calls: %.2fx less per NPC (target >= 1.5x)\n", t("BM_SingleCalls/npc:64") / t("BM_Batch/npc:64"));
+    // Targets of the runtime issue, as ratios within this one run: once with the kernels'
+    // medians, once with their fastest repetitions (the limits are the fastest in both).
+    auto targets = [&](const std::map<std::string, Collector::Row>& R, const char* label) {
+        auto find = [&](const std::string& n) -> const Collector::Row* {
+            auto it = R.find(n);
+            return it == R.end() || it->second.error ? nullptr : &it->second;
+        };
+        // The best single-character path is the fastest full (k = 20) sparse evaluation over the
+        // SIMD sets and storages.
+        auto t = [&](const char* n) { const Collector::Row* r = find(n); return r ? r->seconds_per_call : 0.0; };
+        const double naive = t("BM_NaiveDense");
+        std::string best_name;
+        double best = 0;
+        for (const char* n : {"BM_Sparse/isa:2/storage:1/k:20", "BM_Sparse/isa:2/storage:0/k:20", "BM_Sparse/isa:4/storage:1/k:20",
+                              "BM_Sparse/isa:4/storage:0/k:20"}) {
+            const double x = t(n);
+            if (x > 0 && (best == 0 || x < best)) best = x, best_name = n;
+        }
+        std::printf("\nTargets (ratios measured in this run, %s):\n", label);
+        if (best > 0) {
+            const Collector::Row& r = R.at(best_name);
+            std::printf("  best single-character path (%s): %.0f%% of its roofline bound at the widest ISA's limits, %.0f%% at the AVX2 limits (target >= 70%%)\n",
+                        isa_label(best_name).c_str(), 100 * l5.bound(r) / best, 100 * l2.bound(r) / best);
+            std::printf("  every full sparse path at the widest limits:");
+            for (const char* n : {"BM_Sparse/isa:2/storage:1/k:20", "BM_Sparse/isa:4/storage:1/k:20", "BM_Sparse/isa:2/storage:0/k:20",
+                                  "BM_Sparse/isa:4/storage:0/k:20"})
+                if (const Collector::Row* f = find(n))
+                    std::printf(" %s %.0f%%", isa_label(n).c_str() + 10, 100 * l5.bound(*f) / f->seconds_per_call);
+            std::printf("\n");
+            std::printf("  best single-character path vs naive dense loop: %.1fx faster (target >= 10x)\n", naive / best);
+        }
+        if (t("BM_Collapsed") > 0 && t("BM_MemcpyOutput") > 0)
+            std::printf("  collapsed A + v*B vs memcpy of its output: %.2fx the memcpy time (target <= 1.5x)\n", t("BM_Collapsed") / t("BM_MemcpyOutput"));
+        if (t("BM_Batch/npc:64") > 0 && t("BM_SingleCalls/npc:64") > 0)
+            std::printf("  batched 64 NPCs vs 64 single calls: %.2fx less per NPC (target >= 1.5x)\n", t("BM_SingleCalls/npc:64") / t("BM_Batch/npc:64"));
+    };
+    targets(rep.rows, "kernel medians");
+    targets(rep.fast_rows, "kernels' fastest repetitions");
     return 0;
 }
