@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <initializer_list>
 #include <memory>
 
 #include "pneuma/baker/bake.hpp"
@@ -105,6 +106,20 @@ Status write_character_weights_svg(const std::string& path, const std::string& l
 
 }  // namespace
 
+// Clears a subdirectory the demo writes (DIR/corpus, DIR/model_report) before rewriting it, but
+// only when an earlier demo wrote it (it holds `markers`): output directories are never wiped
+// (docs/reliability.md); anything else there is the user's and the demo stops.
+static Status clear_own_subdirectory(const std::string& path, std::initializer_list<const char*> markers) {
+    std::error_code ec;
+    if (!fs::exists(path, ec) || (fs::is_directory(path, ec) && fs::is_empty(path, ec))) return {};
+    for (const char* m : markers)
+        if (!fs::exists(fs::path(path) / m, ec))
+            return Status::error("demo: " + path + " exists and is not what an earlier demo wrote there (no " + m + "); move it away");
+    fs::remove_all(path, ec);
+    if (ec) return Status::error("demo: cannot replace " + path + ": " + ec.message());
+    return {};
+}
+
 Status run_demo(const DemoOptions& o, const std::function<void(const std::string&)>& say, const Progress& progress,
                 DemoResult& out) {
     out = DemoResult{};
@@ -138,7 +153,7 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         wrote("model.pnml");
         int signal = -1;
         if (!o.model_report.empty() && fs::is_regular_file(o.model_report + "/report.json")) {
-            fs::remove_all(dir + "/model_report", ec);
+            if (Status s = clear_own_subdirectory(dir + "/model_report", {"report.json"}); !s) return s;
             fs::copy(o.model_report, dir + "/model_report", fs::copy_options::recursive, ec);
             if (ec) return Status::error("demo: cannot copy the training report '" + o.model_report + "': " + ec.message());
             wrote("model_report/");
@@ -149,7 +164,7 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
                     if (w.is_string()) out.notes.push_back("model: " + w.get<std::string>());
             if (j.contains("signal_components") && j["signal_components"].is_number_integer()) signal = j["signal_components"].get<int>();
         } else {
-            fs::remove_all(dir + "/model_report", ec);
+            if (Status s = clear_own_subdirectory(dir + "/model_report", {"report.json"}); !s) return s;
             out.notes.push_back("model: no training report beside " + o.model + " (the page shows no training figures)");
         }
         tell("  " + std::to_string(model.basis_count) + " components" +
@@ -157,7 +172,7 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
              std::to_string(model.trial_count) + " trials from " + std::to_string(model.subject_count) + " subjects");
     } else {
         const std::string corpus = dir + "/corpus";
-        fs::remove_all(corpus, ec);
+        if (Status s = clear_own_subdirectory(corpus, {"manifest.json", "ground_truth.json"}); !s) return s;
         SynthOptions so;
         so.subjects = o.subjects;
         so.scans_per_trial = o.scans_per_trial;

@@ -732,4 +732,53 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
     return {};
 }
 
+Status check_scans(ScanSource& source, const Progress& progress, std::vector<BadScan>& bad) {
+    bad.clear();
+    const size_t N = source.scan_count(), V3 = source.mesh().vertices.size();
+    Scan sc;
+    for (size_t i = 0; i < N; ++i) {
+        if ((i & 63) == 0 && !progress.report(float(i) / float(std::max<size_t>(N, 1)), "checking scans")) return Status::error("cancelled");
+        const std::string name = source.scan_name(i);
+        std::string reason;
+        if (Status s = source.read(i, sc); !s) {
+            reason = s.message();
+            // The reader's messages start with the file name: the report has it in its own column.
+            if (reason.compare(0, name.size() + 2, name + ": ") == 0) reason.erase(0, name.size() + 2);
+        } else if (sc.vertices.size() != V3) {
+            reason = std::to_string(sc.vertices.size() / 3) + " vertices, the template has " + std::to_string(V3 / 3);
+        } else if (sc.subject.empty()) {
+            reason = "empty subject id";
+        } else {
+            for (size_t c = 0; c < V3; ++c)
+                if (!std::isfinite(sc.vertices[c])) {
+                    reason = std::string(std::isnan(sc.vertices[c]) ? "NaN" : "infinite") + " coordinate (vertex " + std::to_string(c / 3) + ")";
+                    break;
+                }
+        }
+        if (!reason.empty()) {
+            reason.shrink_to_fit();  // the list may be as long as the manifest
+            bad.push_back({i, name, std::move(reason)});
+        }
+    }
+    progress.report(1.f, "checking scans");
+    return {};
+}
+
+ScanSubset::ScanSubset(ScanSource& base, const std::vector<BadScan>& bad) : base_(base) {
+    std::vector<bool> drop(base.scan_count(), false);
+    for (const BadScan& b : bad)
+        if (b.index < drop.size()) drop[b.index] = true;
+    for (size_t i = 0; i < drop.size(); ++i)
+        if (!drop[i]) keep_.push_back(i);
+}
+
+Status ScanSubset::read(size_t index, Scan& out) {
+    if (index >= keep_.size()) return Status::error("scan index out of range");
+    return base_.read(keep_[index], out);
+}
+
+std::string ScanSubset::scan_name(size_t index) const {
+    return index < keep_.size() ? base_.scan_name(keep_[index]) : "scan " + std::to_string(index);
+}
+
 }  // namespace pneuma::baker

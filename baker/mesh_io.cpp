@@ -2,6 +2,8 @@
 #include "pneuma/baker/mesh_io.hpp"
 
 #include <cmath>
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <sstream>
 
@@ -97,8 +99,17 @@ Status read_ply(const std::string& path, PlyMesh& out) {
             have_format = true;
         } else if (kw == "element") {
             Element e;
-            ss >> e.name >> e.count;
-            if (!ss || e.count > (uint64_t(1) << 28)) return Status::error(path + ":" + std::to_string(line_no) + ": bad element line");
+            std::string count;
+            ss >> e.name >> count;
+            const char* c = count.c_str();
+            char* end = nullptr;
+            errno = 0;
+            e.count = std::strtoull(c, &end, 10);
+            if (!ss || count.empty() || count[0] < '0' || count[0] > '9' || *end || errno)
+                return Status::error(path + ":" + std::to_string(line_no) + ": bad element line (expected: element NAME COUNT)");
+            if (e.count > (uint64_t(1) << 28))
+                return Status::error(path + ":" + std::to_string(line_no) + ": element '" + e.name + "' claims " + count +
+                                     " items, above the limit of 2^28 (268435456)");
             elements.push_back(e);
         } else if (kw == "property") {
             if (elements.empty()) return Status::error(path + ":" + std::to_string(line_no) + ": property before any element");

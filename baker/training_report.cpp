@@ -103,6 +103,11 @@ std::string training_summary(const LearnReport& r, const LearnedModel& m) {
     o += "\n  correlation with volume:";
     for (size_t k = 0; k < m.components.size() && k < 8; ++k) o += " " + fmt("%+.2f", m.components[k].volume_correlation);
     o += "\n  above the scan-noise floor: " + std::to_string(r.signal_components) + " of " + std::to_string(m.basis_count) + " components";
+    if (!r.skipped_scans.empty()) {
+        o += "\n\nSKIPPED " + std::to_string(r.skipped_scans.size()) + " unusable scans (--skip-bad; all in report.json):";
+        for (size_t i = 0; i < r.skipped_scans.size() && i < 100; ++i) o += "\n  " + r.skipped_scans[i].file + ": " + r.skipped_scans[i].reason;
+        if (r.skipped_scans.size() > 100) o += "\n  ... and " + std::to_string(r.skipped_scans.size() - 100) + " more";
+    }
     if (!r.weaknesses.empty()) {
         o += "\n\nTHE MODEL IS WEAK:";
         for (const std::string& w : r.weaknesses) o += "\n  - " + w;
@@ -140,6 +145,24 @@ std::string training_summary(const LearnReport& r, const LearnedModel& m) {
     return o;
 }
 
+Status write_bad_scans(const std::vector<BadScan>& bad, const std::string& path) {
+    const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+    std::error_code ec;
+    if (!dir.empty()) std::filesystem::create_directories(dir, ec);
+    if (ec) return Status::error(dir.string() + ": cannot create the report directory: " + ec.message());
+    // Written entry by entry (no JSON tree): the list may have as many entries as the manifest.
+    auto str = [](const std::string& x) { return nlohmann::json(x).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); };
+    std::string o = "{\"generator\": \"pneuma-bake learn\",\n \"bad_scans\": [";
+    size_t estimate = 64;
+    for (const BadScan& b : bad) estimate += b.file.size() + b.reason.size() + 64;
+    o.reserve(estimate);
+    for (size_t i = 0; i < bad.size(); ++i)
+        o += std::string(i ? "," : "") + "\n  {\"index\": " + std::to_string(bad[i].index) + ", \"file\": " + str(bad[i].file) +
+             ", \"reason\": " + str(bad[i].reason) + "}";
+    o += "\n ]\n}\n";
+    return write_file_atomic(path, o);
+}
+
 Status write_training_report(const LearnReport& r, const LearnedModel& m, const std::string& dir) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
@@ -150,6 +173,10 @@ Status write_training_report(const LearnReport& r, const LearnedModel& m, const 
     nlohmann::json rows = nlohmann::json::array();
     for (const ScanRow& s : r.scan_rows) rows.push_back({{"trial", s.trial}, {"v", s.v}, {"b", s.b}, {"p", s.p}});
     j["scans"] = rows;
+    nlohmann::json skipped = nlohmann::json::array();
+    for (const BadScan& b : r.skipped_scans) skipped.push_back({{"index", b.index}, {"file", b.file}, {"reason", b.reason}});
+    j["skipped_scans"] = skipped;  // left out by --skip-bad (docs/reliability.md)
+    j["timing_s"]["check"] = r.seconds_check;
     if (Status s = write_file_atomic(dir + "/report.json", j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace)); !s) return s;
     if (Status s = write_file_atomic(dir + "/summary.txt", training_summary(r, m)); !s) return s;
 

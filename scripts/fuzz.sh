@@ -2,7 +2,8 @@
 # Builds the libFuzzer harnesses with clang (every library instrumented: libFuzzer coverage,
 # ASan + UBSan) and runs each for SECONDS (default 60) on a seed corpus made from the project's
 # own golden and test files (tests/data, tests/fuzz/seeds), with a dictionary where one helps.
-# Findings land in build-fuzz/findings. Usage: scripts/fuzz.sh [SECONDS] [HARNESS...]
+# Findings land in build-fuzz/findings (exit 1). Usage: [FUZZ_JOBS=2] scripts/fuzz.sh [SECONDS] [HARNESS...]
+# (FUZZ_JOBS: harnesses run at a time; scripts/test.sh runs every harness 60 s, 2 at a time).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-60}
@@ -39,19 +40,40 @@ dict() {
     fuzz_gltf) echo $S/gltf.dict ;;
   esac
 }
-for name in "${HARNESSES[@]}"; do
+# One harness: seeds its corpus (kept between runs), runs for SECONDS_EACH, records its exit
+# status. Limits: 2 GiB RSS and 2 GiB per allocation (libFuzzer's default malloc limit = rss
+# limit), 10 s per input (a hang), inputs up to 1 MiB.
+run_one() {
+  local name=$1 d dopt=()
   mkdir -p "build-fuzz/corpus/$name"
+  rm -f "build-fuzz/findings/$name-"*
   # shellcheck disable=SC2046
   cp -n $(seeds "$name") "build-fuzz/corpus/$name/" 2>/dev/null || true
-  d=$(dict "$name"); dopt=(); [ -n "$d" ] && dopt=(-dict="$d")
-  echo "== $name for ${SECONDS_EACH}s"
-  # Limits: 2 GiB RSS and 2 GiB per allocation (libFuzzer's default malloc limit = rss limit),
-  # 10 s per input (a hang), inputs up to 1 MiB.
+  d=$(dict "$name"); [ -n "$d" ] && dopt=(-dict="$d")
+  local rc=0
   "build-fuzz/tests/fuzz/$name" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout=10 -max_len=1048576 \
     "${dopt[@]}" -artifact_prefix="build-fuzz/findings/$name-" -print_final_stats=1 "build-fuzz/corpus/$name" \
-    >"build-fuzz/logs/$name.log" 2>&1 || true
-  grep -E "stat::number_of_executed_units|stat::peak_rss_mb|ERROR|SUMMARY|Done" "build-fuzz/logs/$name.log" || true
-  echo "corpus_inputs: $(ls "build-fuzz/corpus/$name" | wc -l)"
+    >"build-fuzz/logs/$name.log" 2>&1 || rc=$?
+  echo "$rc" >"build-fuzz/logs/$name.rc"
+}
+# FUZZ_JOBS harnesses at a time (default 1; CI uses 2, one per core).
+JOBS_AT_ONCE=${FUZZ_JOBS:-1}
+t0=$(date +%s)
+running=0
+for name in "${HARNESSES[@]}"; do
+  if ((running >= JOBS_AT_ONCE)); then wait -n || true; running=$((running - 1)); fi
+  echo "== $name for ${SECONDS_EACH}s"
+  run_one "$name" &
+  running=$((running + 1))
 done
+wait || true
+failed=0
+for name in "${HARNESSES[@]}"; do
+  echo "== $name: exit $(cat "build-fuzz/logs/$name.rc"), corpus_inputs: $(ls "build-fuzz/corpus/$name" | wc -l)"
+  grep -E "stat::number_of_executed_units|stat::peak_rss_mb|ERROR|SUMMARY|Done" "build-fuzz/logs/$name.log" || true
+  [ "$(cat "build-fuzz/logs/$name.rc")" = 0 ] || failed=1
+done
+echo "fuzz: ${#HARNESSES[@]} harnesses x ${SECONDS_EACH}s, $JOBS_AT_ONCE at a time: $(($(date +%s) - t0)) s"
 if ls build-fuzz/findings/* >/dev/null 2>&1; then echo "fuzz: findings in build-fuzz/findings"; exit 1; fi
+if ((failed)); then echo "fuzz: a harness failed (logs in build-fuzz/logs)"; exit 1; fi
 echo "fuzz: no findings"

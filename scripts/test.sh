@@ -1,59 +1,78 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test: the installed-package consumer, the
 # PNEUMA_NO_SIMD build, ASan + UBSan, TSan on the threaded tests, a clang build, the AArch64
-# NEON build under qemu, the benchmark's smoke run, and last the full suite (its CTest
-# summary closes the log).
+# NEON build under qemu, the benchmark's smoke run, every libFuzzer harness for 60 s, and last
+# the full suite (its CTest summary closes the log).
+# STAGES="fuzz asan" runs only the named stages (build consumer nosimd asan tsan clang
+# defaultmodel neon bench fuzz suite; consumer, bench and suite need build, defaultmodel build
+# and clang); unset runs them all.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-2}
 bash scripts/install-deps.sh --cross
 
 step() { printf '\n==== %s ====\n' "$*"; }
+want() { [ -z "${STAGES:-}" ] || [[ " $STAGES " == *" $1 "* ]]; }
 
-step "build (Release)"
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
-cmake --build build -j"$JOBS"
-
-step "install + out-of-tree consumer (find_package(pneuma CONFIG))"
-rm -rf build/install build/consumer
-cmake --install build --prefix build/install >/dev/null
-cmake -S tests/consumer -B build/consumer -G Ninja -DCMAKE_PREFIX_PATH="$PWD/build/install" >/dev/null
-cmake --build build/consumer
-build/consumer/consumer tests/data/golden_v1.pnb
-
-step "PNEUMA_NO_SIMD: scalar kernels only"
-cmake -S . -B build-nosimd -G Ninja -DCMAKE_BUILD_TYPE=Release -DPNEUMA_NO_SIMD=ON \
-  -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
-cmake --build build-nosimd -j"$JOBS"
-(cd build-nosimd && ctest -j"$JOBS" --output-on-failure)
-
-step "ASan + UBSan"
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=address,undefined \
-  -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_DEFAULT_MODEL=OFF >/dev/null
-cmake --build build-asan -j"$JOBS"
-(cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure)
-
-step "TSan: the threaded runtime tests"
-cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=thread \
-  -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
-cmake --build build-tsan -j"$JOBS" --target pneuma_tests
-TSAN_OPTIONS=halt_on_error=1 build-tsan/tests/pneuma_tests -tc="*threads*"
-
-step "clang build"
-cmake -S . -B build-clang -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-  -DPNEUMA_BUILD_BENCH=OFF >/dev/null
-cmake --build build-clang -j"$JOBS"
-(cd build-clang && ctest -j"$JOBS" --output-on-failure)
-
-step "default model: the g++ and clang builds learn the same bytes"
-cmp build/share/pneuma/default_model.pnml build-clang/share/pneuma/default_model.pnml
-echo "default_model.pnml: identical bytes from g++ and clang"
-
-step "AArch64 NEON under qemu"
-bash scripts/test-neon.sh
-
-step "benchmark smoke run (numbers: scripts/bench.sh)"
-build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8' >/dev/null
-
-step "full suite (Release)"
-(cd build && ctest -j"$JOBS" --output-on-failure)
+if want build; then
+  step "build (Release)"
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+  cmake --build build -j"$JOBS"
+fi
+if want consumer; then
+  step "install + out-of-tree consumer (find_package(pneuma CONFIG))"
+  rm -rf build/install build/consumer
+  cmake --install build --prefix build/install >/dev/null
+  cmake -S tests/consumer -B build/consumer -G Ninja -DCMAKE_PREFIX_PATH="$PWD/build/install" >/dev/null
+  cmake --build build/consumer
+  build/consumer/consumer tests/data/golden_v1.pnb
+fi
+if want nosimd; then
+  step "PNEUMA_NO_SIMD: scalar kernels only"
+  cmake -S . -B build-nosimd -G Ninja -DCMAKE_BUILD_TYPE=Release -DPNEUMA_NO_SIMD=ON \
+    -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
+  cmake --build build-nosimd -j"$JOBS"
+  (cd build-nosimd && ctest -j"$JOBS" --output-on-failure)
+fi
+if want asan; then
+  step "ASan + UBSan"
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=address,undefined \
+    -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_DEFAULT_MODEL=OFF >/dev/null
+  cmake --build build-asan -j"$JOBS"
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure)
+fi
+if want tsan; then
+  step "TSan: the threaded runtime tests"
+  cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=thread \
+    -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
+  cmake --build build-tsan -j"$JOBS" --target pneuma_tests
+  TSAN_OPTIONS=halt_on_error=1 build-tsan/tests/pneuma_tests -tc="*threads*"
+fi
+if want clang; then
+  step "clang build"
+  cmake -S . -B build-clang -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+    -DPNEUMA_BUILD_BENCH=OFF >/dev/null
+  cmake --build build-clang -j"$JOBS"
+  (cd build-clang && ctest -j"$JOBS" --output-on-failure)
+fi
+if want defaultmodel; then
+  step "default model: the g++ and clang builds learn the same bytes"
+  cmp build/share/pneuma/default_model.pnml build-clang/share/pneuma/default_model.pnml
+  echo "default_model.pnml: identical bytes from g++ and clang"
+fi
+if want neon; then
+  step "AArch64 NEON under qemu"
+  bash scripts/test-neon.sh
+fi
+if want bench; then
+  step "benchmark smoke run (numbers: scripts/bench.sh)"
+  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8' >/dev/null
+fi
+if want fuzz; then
+  step "fuzzing: every libFuzzer harness for 60 s, two at a time (clang, ASan + UBSan; docs/reliability.md)"
+  FUZZ_JOBS=2 bash scripts/fuzz.sh 60
+fi
+if want suite; then
+  step "full suite (Release)"
+  (cd build && ctest -j"$JOBS" --output-on-failure)
+fi

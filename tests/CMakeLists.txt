@@ -25,10 +25,6 @@ if(PNEUMA_BUILD_BAKER)
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
 
-  # Reader limits and fuzzer regressions (tests/fuzz, docs/reliability.md): small and fast.
-  add_executable(pneuma_input_tests main.cpp test_input_limits.cpp)
-  target_link_libraries(pneuma_input_tests PRIVATE pneuma::baker doctest::doctest)
-  doctest_discover_tests(pneuma_input_tests TEST_PREFIX "input: ")
 
   # Body template, shape space, breathing generator, corpus and renderer. One binary so the
   # (slow, ~10 s) procedural template is built once and shared by all its cases.
@@ -63,6 +59,15 @@ if(PNEUMA_BUILD_BAKER)
   doctest_discover_tests(pneuma_learn_tests TEST_PREFIX "learn: ")
   add_executable(pneuma_make_corpus make_corpus.cpp)
   target_link_libraries(pneuma_make_corpus PRIVATE pneuma_corpus_fixture)
+
+  # Reader limits and fuzzer regressions (tests/fuzz), huge and absurd inputs, partly unreadable
+  # corpora (--skip-bad), and the kill test (bake and learn killed at random points: old file or
+  # new one, never a partial one); docs/reliability.md. Small and fast.
+  add_executable(pneuma_input_tests main.cpp test_input_limits.cpp test_reliability.cpp)
+  target_link_libraries(pneuma_input_tests PRIVATE pneuma_corpus_fixture nlohmann_json::nlohmann_json doctest::doctest)
+  target_compile_definitions(pneuma_input_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+  add_dependencies(pneuma_input_tests pneuma-bake)
+  doctest_discover_tests(pneuma_input_tests TEST_PREFIX "input: ")
 endif()
 
 # Every public header compiles on its own (C headers as C and as C++).

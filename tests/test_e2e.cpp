@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <unistd.h>
@@ -165,7 +166,16 @@ TEST_CASE("end to end: synth -> learn -> bake onto shape-space bodies -> runtime
 TEST_CASE("pneuma-bake demo writes the assets, the GLB with its animation and the report page") {
     const std::string dir = temp_dir("demo");
     const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " demo --quiet --out " + dir;
+    // Output directories are never wiped (issue 9): an unrelated file there survives the demo.
+    fs::create_directories(dir);
+    { std::ofstream(dir + "/unrelated.txt") << "keep"; }
     REQUIRE(std::system(cmd.c_str()) == 0);
+    {
+        std::ifstream in(dir + "/unrelated.txt");
+        std::string kept;
+        in >> kept;
+        CHECK(kept == "keep");
+    }
     for (const char* f : {"model.pnml", "breath.pnc", "clip.svg", "index.html", "view.js", "model_report/fig12_weight_functions.svg"})
         CHECK_MESSAGE(fs::exists(dir + "/" + f), f);
     std::string page;

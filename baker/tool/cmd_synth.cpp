@@ -1,5 +1,6 @@
 // pneuma-bake synth: the synthetic breathing-scan corpus (see pneuma/baker/synth_corpus.hpp).
 #include <cstdio>
+#include <filesystem>
 
 #include "commands.hpp"
 #include "progress_bar.hpp"
@@ -35,6 +36,12 @@ int cmd_synth(const Args& args) {
         else return fail("synth: bad or incomplete argument '" + a + "'\n" + usage);
     }
     if (out.empty()) return fail(std::string("synth: --out DIR is required\n") + usage);
+    {
+        // Refused before the (slow) template is built; write_synthetic_corpus checks again.
+        std::error_code ec;
+        if (std::filesystem::exists(out, ec) && !(std::filesystem::is_directory(out, ec) && std::filesystem::is_empty(out, ec)))
+            return fail(out + ": exists and is not an empty directory (choose a new --out)");
+    }
     ProgressBar bar;
     if (!quiet) ProgressBar::draw(&bar, 0.f, "template");
     baker::RiggedBody loaded;

@@ -34,6 +34,35 @@ public:
     virtual size_t scan_count() const = 0;
     // Reads scan `index` (< scan_count) into `out`, reusing its storage.
     virtual Status read(size_t index, Scan& out) = 0;
+    // What a report calls scan `index`: its file for a corpus directory.
+    virtual std::string scan_name(size_t index) const { return "scan " + std::to_string(index); }
+};
+
+// A scan the learner cannot use, and why (docs/reliability.md, "Partly unreadable corpora").
+struct BadScan {
+    size_t index = 0;
+    std::string file;    // ScanSource::scan_name
+    std::string reason;  // e.g. "cannot open: No such file or directory", "NaN coordinate (vertex 12)"
+};
+
+// Reads every scan of `source` once, one at a time (memory: one scan), and lists those that
+// learn_model would stop on: unreadable or damaged files, a vertex count other than the
+// template's, non-finite coordinates, an empty subject. Progress reports the fraction read
+// ("checking scans"). Fails only when cancelled.
+Status check_scans(ScanSource& source, const Progress& progress, std::vector<BadScan>& bad);
+
+// The scans of `base` without the `bad` ones, in the same order (`base` must outlive it).
+class ScanSubset final : public ScanSource {
+public:
+    ScanSubset(ScanSource& base, const std::vector<BadScan>& bad);
+    const TemplateMesh& mesh() const override { return base_.mesh(); }
+    size_t scan_count() const override { return keep_.size(); }
+    Status read(size_t index, Scan& out) override;
+    std::string scan_name(size_t index) const override;
+
+private:
+    ScanSource& base_;
+    std::vector<size_t> keep_;
 };
 
 struct LearnOptions {
@@ -104,6 +133,9 @@ struct LearnReport {
     uint64_t s_matrix_bytes = 0;
     bool s_matrix_spilled = false;  // the shape matrix was in a mapped temporary file
     uint64_t factor_nonzeros = 0;
+    // Scans left out by `pneuma-bake learn --skip-bad` (check_scans), written to the report.
+    std::vector<BadScan> skipped_scans;
+    double seconds_check = 0;
 };
 
 // Learns the model from every scan of `source`. Progress reports fractions in [0, 1] with the

@@ -25,4 +25,8 @@ std::string training_summary(const LearnReport& report, const LearnedModel& mode
 //   variance_explained.svg            per component and cumulative
 Status write_training_report(const LearnReport& report, const LearnedModel& model, const std::string& dir);
 
+// Writes the list of unusable scans (check_scans) as JSON to `path` ({"bad_scans": [{index,
+// file, reason}, ...]}), creating its directory; crash-safe.
+Status write_bad_scans(const std::vector<BadScan>& bad, const std::string& path);
+
 }  // namespace pneuma::baker
