@@ -540,7 +540,9 @@ TEST_CASE("clip import: a 5 GB CSV and an endless stream are refused naming the 
     INFO(r.out);
     CHECK(r.exit.code == 1);
     CHECK(contains(r.out, "huge.csv: file is 5000000000 bytes, above the limit of 1073741824"));
+    MESSAGE("5 GB CSV refused in " << r.seconds << " s, peak RSS " << r.exit.max_rss_kib / 1024 << " MiB");
     CHECK(r.seconds < 5);
+    CHECK(r.exit.max_rss_kib > 0);
     CHECK(r.exit.max_rss_kib < 64 * 1024);
     CHECK(!fs::exists(t / "huge.pnc"));
     // A stream (here a FIFO that a writer keeps filling) is refused: the importer needs the size.
@@ -601,6 +603,8 @@ TEST_CASE("glTF: an accessor claiming 2^31 vertices is refused before anything i
     const Run r = run_tool({"bake", "--model", "synthetic", "--character", path, "--out", t / "o.pnb"}, t / "gltf.log");
     CHECK(r.exit.code == 1);
     CHECK(contains(r.out, "huge.gltf"));
+    MESSAGE("bake --character huge.gltf refused in " << r.seconds << " s, peak RSS " << r.exit.max_rss_kib / 1024 << " MiB");
+    CHECK(r.exit.max_rss_kib > 0);
     CHECK(r.exit.max_rss_kib < 64 * 1024);
     CHECK(!fs::exists(t / "o.pnb"));
 }
