@@ -46,7 +46,9 @@ dict() {
 run_one() {
   local name=$1 d dopt=()
   mkdir -p "build-fuzz/corpus/$name"
-  rm -f "build-fuzz/findings/$name-"*
+  # Findings of an earlier run are kept in findings/previous/ (a rerun checks the fixed code).
+  mkdir -p build-fuzz/findings/previous
+  find build-fuzz/findings -maxdepth 1 -type f -name "$name-*" -exec mv -f {} build-fuzz/findings/previous/ \;
   # shellcheck disable=SC2046
   cp -n $(seeds "$name") "build-fuzz/corpus/$name/" 2>/dev/null || true
   d=$(dict "$name"); [ -n "$d" ] && dopt=(-dict="$d")
@@ -74,6 +76,6 @@ for name in "${HARNESSES[@]}"; do
   [ "$(cat "build-fuzz/logs/$name.rc")" = 0 ] || failed=1
 done
 echo "fuzz: ${#HARNESSES[@]} harnesses x ${SECONDS_EACH}s, $JOBS_AT_ONCE at a time: $(($(date +%s) - t0)) s"
-if ls build-fuzz/findings/* >/dev/null 2>&1; then echo "fuzz: findings in build-fuzz/findings"; exit 1; fi
+if find build-fuzz/findings -maxdepth 1 -type f | grep -q .; then echo "fuzz: findings in build-fuzz/findings"; exit 1; fi
 if ((failed)); then echo "fuzz: a harness failed (logs in build-fuzz/logs)"; exit 1; fi
 echo "fuzz: no findings"
