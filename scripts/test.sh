@@ -53,7 +53,8 @@ if want clang; then
   cmake -S . -B build-clang -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
     -DPNEUMA_BUILD_BENCH=OFF >/dev/null
   cmake --build build-clang -j"$JOBS"
-  (cd build-clang && ctest -j"$JOBS" --output-on-failure)
+  # The docs' heavy commands run in the Release suite; under clang they would only repeat it.
+  (cd build-clang && ctest -j"$JOBS" --output-on-failure -E "commands in README.md and docs/\*.md run as written")
 fi
 if want defaultmodel; then
   step "default model: the g++ and clang builds learn the same bytes"
