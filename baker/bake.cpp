@@ -15,6 +15,7 @@
 #include "character_internal.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/joint_map.hpp"
+#include "pneuma/baker/template_mesh.hpp"
 #include "pneuma/pneuma.h"
 
 namespace pneuma::baker {
@@ -262,50 +263,58 @@ struct Surface {
     std::vector<std::vector<float>> d;  // per basis, V x 3
 };
 
-std::array<double, 3> torso_center(const Surface& s) {
-    std::array<double, 3> c{0, 0, 0};
-    size_t n = 0;
-    for (size_t t = 0; t < s.tri.size() / 3; ++t) {
-        if (s.region[t] == kRegionNone) continue;
-        for (int k = 0; k < 3; ++k)
-            for (int d = 0; d < 3; ++d) c[d] += s.x[size_t(s.tri[t * 3 + k]) * 3 + d];
-        n += 3;
-    }
-    for (double& v : c) v /= (double)std::max<size_t>(1, n);
-    return c;
+// The chest share on a measurement surface: the project's one definition (template_mesh.hpp,
+// TorsoRegions and chest_share: closed chest and stomach regions, paper sections 3.1 and 6.2),
+// on any topology with per-triangle regions (the template's, or a closed character's labelled
+// from the fitted template).
+struct TorsoRef {
+    TorsoRegions regions;
+    double v0 = 0;      // rest volume, litres
+    TorsoVolumes rest;  // rest chest and stomach volumes
+};
+
+void torso_ref(const Surface& s, TorsoRef& t) {
+    t.regions.init(s.tri.data(), s.tri.size() / 3, s.region.data(), s.x.data(), s.x.size() / 3);
+    t.v0 = triangle_mesh_volume_l(s.x, s.tri);
+    t.rest = t.regions.volumes_l(s.x.data());
 }
 
 struct Measure {
-    double dv = 0, chest = 0;  // litres
+    double dv = 0, chest = 0, torso = 0;  // litres: mesh, chest region, chest + stomach regions
 };
 
-Measure measure(const Surface& s, const std::vector<double>& w, const std::array<double, 3>& c, double v0, double c0,
-                std::vector<float>& tmp) {
+Measure measure_positions(const std::vector<float>& x, const Surface& s, const TorsoRef& t) {
+    Measure r;
+    r.dv = triangle_mesh_volume_l(x, s.tri) - t.v0;
+    const TorsoVolumes now = t.regions.volumes_l(x.data());
+    r.chest = now.chest_l - t.rest.chest_l;
+    r.torso = now.torso_l() - t.rest.torso_l();
+    return r;
+}
+
+Measure measure(const Surface& s, const std::vector<double>& w, const TorsoRef& t, std::vector<float>& tmp) {
     tmp = s.x;
     for (size_t m = 0; m < s.d.size(); ++m) {
         if (w[m] == 0) continue;
         const float wm = (float)w[m];
         for (size_t i = 0; i < tmp.size(); ++i) tmp[i] += wm * s.d[m][i];
     }
-    Measure r;
-    r.dv = triangle_mesh_volume_l(tmp, s.tri) - v0;
-    r.chest = triangle_region_volume_l(tmp, s.tri, s.region, kRegionChest, c) - c0;
-    return r;
+    return measure_positions(tmp, s, t);
 }
 
 // Linearised volume and chest responses of each basis at unit weight (central differences).
 void linear_response(const Surface& S, std::vector<double>& gV, std::vector<double>& gC) {
     const size_t M = S.d.size();
-    const std::array<double, 3> centre = torso_center(S);
-    const double v0 = triangle_mesh_volume_l(S.x, S.tri), c0 = triangle_region_volume_l(S.x, S.tri, S.region, kRegionChest, centre);
+    TorsoRef torso;
+    torso_ref(S, torso);
     std::vector<float> tmp;
     gV.assign(M, 0), gC.assign(M, 0);
     for (size_t m = 0; m < M; ++m) {
         std::vector<double> w(M, 0.0);
         w[m] = 1e-2;
-        const Measure a = measure(S, w, centre, v0, c0, tmp);
+        const Measure a = measure(S, w, torso, tmp);
         w[m] = -1e-2;
-        const Measure b = measure(S, w, centre, v0, c0, tmp);
+        const Measure b = measure(S, w, torso, tmp);
         gV[m] = (a.dv - b.dv) / 2e-2, gC[m] = (a.chest - b.chest) / 2e-2;
     }
 }
@@ -313,8 +322,8 @@ void linear_response(const Surface& S, std::vector<double>& gV, std::vector<doub
 // Calibrated weights at (s, v): w = lambda * w0 + mu * d (or, when w0 vanishes, alpha * g + mu * d
 // with g the volume gradient direction) solving dV = v and dChest = s v (Newton, numeric Jacobian).
 std::vector<double> calibrate_point(const Surface& S, const std::vector<double>& w0, const std::vector<double>& dirV,
-                                    const std::vector<double>& dirD, double s, double v, const std::array<double, 3>& c,
-                                    double v0, double c0, bool chest_control, std::vector<float>& tmp, double* err) {
+                                    const std::vector<double>& dirD, double s, double v, const TorsoRef& torso,
+                                    bool chest_control, std::vector<float>& tmp, double* err) {
     const size_t M = w0.size();
     double n0 = 0;
     for (double x : w0) n0 += x * x;
@@ -330,9 +339,9 @@ std::vector<double> calibrate_point(const Surface& S, const std::vector<double>&
         return w;
     };
     auto F = [&](const double q[2], double f[2]) {
-        const Measure r = measure(S, make(q), c, v0, c0, tmp);
+        const Measure r = measure(S, make(q), torso, tmp);
         f[0] = r.dv - v;
-        f[1] = r.chest - s * v;
+        f[1] = r.chest - s * r.torso;  // chest share s (template_mesh.hpp)
     };
     double f[2];
     F(p, f);
@@ -951,9 +960,9 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
     if (cancelled(0.7f, "calibrate")) return Status::error(at + "cancelled");
 
     // Calibration on the measurement surface.
-    const std::array<double, 3> centre = torso_center(S);
-    const double v0 = triangle_mesh_volume_l(S.x, S.tri);
-    const double c0 = triangle_region_volume_l(S.x, S.tri, S.region, kRegionChest, centre);
+    TorsoRef torso;
+    torso_ref(S, torso);
+    const double v0 = torso.v0;
     rep.rest_volume_l = v0;
     if (!(v0 > 0)) rep.notes.push_back("the measurement surface encloses no positive volume; is it closed and outward?");
     std::vector<float> tmp;
@@ -962,9 +971,9 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
     for (uint32_t m = 0; m < M; ++m) {
         std::vector<double> w(M, 0.0);
         w[m] = 1e-2;
-        const Measure a = measure(S, w, centre, v0, c0, tmp);
+        const Measure a = measure(S, w, torso, tmp);
         w[m] = -1e-2;
-        const Measure b = measure(S, w, centre, v0, c0, tmp);
+        const Measure b = measure(S, w, torso, tmp);
         gV[m] = (a.dv - b.dv) / 2e-2, gC[m] = (a.chest - b.chest) / 2e-2;
     }
     double vv = 0, cv = 0;
@@ -1037,7 +1046,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                 std::vector<double> w0(M);
                 for (uint32_t m = 0; m < M; ++m) w0[m] = vj[j] * slope[m];
                 double e = 0;
-                cal[size_t(k) * J + j] = calibrate_point(S, w0, dirV, dirD, s, vj[j], centre, v0, c0, chest_control, tmp, &e);
+                cal[size_t(k) * J + j] = calibrate_point(S, w0, dirV, dirD, s, vj[j], torso, chest_control, tmp, &e);
                 worst_newton = std::max(worst_newton, e);
                 if (std::fabs(vj[j]) >= 0.5) {
                     double gv0 = 0, n0 = 0, nc = 0, lam = 0;
@@ -1097,7 +1106,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
             for (uint32_t j = 0; j < J; ++j) {
                 std::vector<double> w(M);
                 for (uint32_t m = 0; m < M; ++m) w[m] = lin[(size_t(k) * M + m) * 2] + vj[j] * lin[(size_t(k) * M + m) * 2 + 1];
-                const Measure r = measure(S, w, centre, v0, c0, tmp);
+                const Measure r = measure(S, w, torso, tmp);
                 lin_err = std::max(lin_err, std::fabs(r.dv - vj[j]) / std::max(std::fabs(vj[j]), 0.5));
                 (void)s;
             }
@@ -1246,16 +1255,15 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
             if (exact) {
                 std::vector<float> x = ch.positions;
                 for (size_t i = 0; i < x.size(); ++i) x[i] += pos[i];
-                r.dv = triangle_mesh_volume_l(x, S.tri) - v0;
-                r.chest = triangle_region_volume_l(x, S.tri, S.region, kRegionChest, centre) - c0;
+                r = measure_positions(x, S, torso);
             } else {
                 std::vector<double> wd(M);  // model order
                 for (uint32_t i = 0; i < M; ++i) wd[st.basis_order[i]] = w[i];
-                r = measure(S, wd, centre, v0, c0, tmp);
+                r = measure(S, wd, torso, tmp);
             }
             rep.max_volume_error = std::max(rep.max_volume_error, std::fabs(r.dv - v) / std::max(std::fabs((double)v), 0.5));
-            if (std::fabs(v) >= 0.5f && std::fabs(r.dv) > 1e-9)
-                rep.max_chest_share_error = std::max(rep.max_chest_share_error, std::fabs(r.chest / r.dv - s));
+            if (std::fabs(v) >= 0.5f && std::fabs(r.torso) > 1e-9)
+                rep.max_chest_share_error = std::max(rep.max_chest_share_error, std::fabs(r.chest / r.torso - s));
             for (uint32_t i = 0; i < N; ++i) {
                 const BodyClass c = (BodyClass)cls[i];
                 const double d = std::sqrt((double)pos[i * 3] * pos[i * 3] + (double)pos[i * 3 + 1] * pos[i * 3 + 1] + (double)pos[i * 3 + 2] * pos[i * 3 + 2]);

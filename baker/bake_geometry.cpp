@@ -18,20 +18,6 @@ double triangle_mesh_volume_l(const std::vector<float>& x, const std::vector<uin
     return v / 6.0 * 1000.0;
 }
 
-double triangle_region_volume_l(const std::vector<float>& x, const std::vector<uint32_t>& tri, const std::vector<uint8_t>& region,
-                                uint8_t which, const std::array<double, 3>& o) {
-    double v = 0;
-    for (size_t t = 0; t + 2 < tri.size(); t += 3) {
-        if (region[t / 3] != which) continue;
-        double p[3][3];
-        for (int k = 0; k < 3; ++k)
-            for (int d = 0; d < 3; ++d) p[k][d] = x[size_t(tri[t + k]) * 3 + d] - o[d];
-        v += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) - p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
-             p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
-    }
-    return v / 6.0 * 1000.0;
-}
-
 // ---- Closest points --------------------------------------------------------------------
 
 namespace detail {

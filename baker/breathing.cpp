@@ -153,24 +153,36 @@ Breather::Breather(const RiggedBody& tmpl, const ShapedBody& body, const Breathi
     }
     smooth_field(adj, chest_, 4);
     smooth_field(adj, stomach_, 4);
-    chest_region_ = breathing_regions(tmpl)[0];
+    {
+        std::vector<uint32_t> tri(tmpl.mesh.triangles.size() * 3);
+        std::vector<float> rest(n * 3);
+        for (size_t f = 0; f < tmpl.mesh.triangles.size(); ++f)
+            for (int k = 0; k < 3; ++k) tri[f * 3 + k] = tmpl.mesh.triangles[f][k];
+        for (size_t i = 0; i < n; ++i)
+            for (int k = 0; k < 3; ++k) rest[i * 3 + k] = (float)tmpl.mesh.positions[i][k];
+        torso_.init(tri.data(), tmpl.mesh.triangles.size(), tmpl.face_region.data(), rest.data(), n);
+    }
     rest_volume_ = volume_l(P);
-    rest_chest_ = chest_volume_l(P);
-    // Jacobian of (total, chest) volume change with respect to the two amplitudes, at rest.
+    rest_torso_ = torso_volumes_l(P);
+    // Jacobian of (total, chest, stomach) volume change with respect to the two amplitudes, at rest.
     const double d = 0.2;
     std::vector<Vec3> q(n);
     for (int k = 0; k < 2; ++k) {
         const auto& f = k ? stomach_ : chest_;
         for (size_t i = 0; i < n; ++i) q[i] = P[i] + f[i] * d;
+        const TorsoVolumes t = torso_volumes_l(q);
         jacobian_[0 + k] = (volume_l(q) - rest_volume_) / d;
-        jacobian_[2 + k] = (chest_volume_l(q) - rest_chest_) / d;
+        jacobian_[2 + k] = (t.chest_l - rest_torso_.chest_l) / d;
+        jacobian_[4 + k] = (t.stomach_l - rest_torso_.stomach_l) / d;
     }
 }
 
 double Breather::volume_l(const std::vector<Vec3>& p) const { return mesh_volume(p, tmpl_.mesh.triangles) * 1000.0; }
 
-double Breather::chest_volume_l(const std::vector<Vec3>& p) const {
-    return capped_region_volume(chest_region_, p, tmpl_.mesh.triangles) * 1000.0;
+TorsoVolumes Breather::torso_volumes_l(const std::vector<Vec3>& p) const {
+    std::vector<double> x(p.size() * 3);
+    for (size_t i = 0; i < p.size(); ++i) x[i * 3] = p[i].x, x[i * 3 + 1] = p[i].y, x[i * 3 + 2] = p[i].z;
+    return torso_.volumes_l(x.data());
 }
 
 void Breather::pose_and_noise(const BreathTarget& target, BreathingPose& pose, std::vector<Vec3>& noise) const {
@@ -191,8 +203,11 @@ void Breather::pose_and_noise(const BreathTarget& target, BreathingPose& pose, s
     const size_t n = body_.positions.size();
     noise.resize(n);
     for (auto& e : noise) e = {rng.normal(), rng.normal(), rng.normal()};
-    // Registration error is correlated over neighbouring vertices: smooth, then scale to RMS.
-    smooth_field(adjacency_, noise, 2);
+    // Registration error is correlated over neighbouring vertices (a registered template is
+    // fitted with a smoothness prior): smooth over a few centimetres (16 rounds, about 5 cm on
+    // the default template), then scale to RMS. Per-vertex white noise would be rough in the
+    // gradient domain learn works in, tens of times rougher than any breathing.
+    smooth_field(adjacency_, noise, 16);
     double ss = 0;
     for (const Vec3& e : noise) ss += dot(e, e);
     const double scale = ss > 0 ? t.noise_mm * 0.001 / std::sqrt(ss / double(n)) : 0.0;
@@ -240,22 +255,28 @@ BreathScan Breather::breathe(const BreathTarget& target) const {
     BreathScan scan;
     std::vector<Vec3> noise;
     pose_and_noise(target, scan.pose, noise);
-    const double want_total = target.v_l, want_chest = target.s * target.v_l;
-    const double a = jacobian_[0], b = jacobian_[1], c = jacobian_[2], d = jacobian_[3];
+    // Two conditions: dV = v and dC - s (dC + dS) = 0 (chest share s, template_mesh.hpp).
+    const double s = target.s, want_total = target.v_l;
+    const double a = jacobian_[0], b = jacobian_[1];
+    const double c = jacobian_[2] - s * (jacobian_[2] + jacobian_[4]), d = jacobian_[3] - s * (jacobian_[3] + jacobian_[5]);
     const double det = a * d - b * c;
     auto solve = [&](double r0, double r1, double& x0, double& x1) {
         x0 = (d * r0 - b * r1) / det;
         x1 = (-c * r0 + a * r1) / det;
     };
     double ac = 0, as = 0;
-    solve(want_total, want_chest, ac, as);
+    solve(want_total, 0.0, ac, as);
     const double tol = 2e-4 * std::fabs(want_total) + 1e-5;
     for (int it = 0; it < 20; ++it) {
         apply(ac, as, scan.pose, noise, scan.positions);
         scan.volume_change_l = volume_l(scan.positions) - rest_volume_;
-        scan.chest_change_l = chest_volume_l(scan.positions) - rest_chest_;
+        const TorsoVolumes t = torso_volumes_l(scan.positions);
+        scan.chest_change_l = t.chest_l - rest_torso_.chest_l;
+        scan.stomach_change_l = t.stomach_l - rest_torso_.stomach_l;
+        scan.chest_share = chest_share(rest_torso_, t);
         scan.iterations = it + 1;
-        const double e0 = scan.volume_change_l - want_total, e1 = scan.chest_change_l - want_chest;
+        const double e0 = scan.volume_change_l - want_total;
+        const double e1 = scan.chest_change_l - s * (scan.chest_change_l + scan.stomach_change_l);
         if (std::fabs(e0) < tol && std::fabs(e1) < tol) break;
         double d0, d1;
         solve(e0, e1, d0, d1);

@@ -367,7 +367,8 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
         for (size_t i = 0; i < N; ++i) trial_scans[trial_of[i]].push_back((uint32_t)i);
         rep.trials.resize(T);
         std::vector<double> grad(F * 9), x0(V * 3), x1(V * 3);
-        std::vector<float> x0f(V * 3), x1f(V * 3);
+        TorsoRegions torso;
+        torso.init(mesh);
         for (size_t t = 0; t < T; ++t) {
             TrialReport& tr = rep.trials[t];
             const uint32_t j = trial_keys[t].first;
@@ -454,16 +455,16 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
             };
             predict(tr.v_min, x0);
             predict(tr.v_max, x1);
-            for (size_t i = 0; i < V * 3; ++i) x0f[i] = (float)x0[i], x1f[i] = (float)x1[i];
-            const double dc = region_volume_l(mesh, x1f.data(), PN_REGION_CHEST) - region_volume_l(mesh, x0f.data(), PN_REGION_CHEST);
-            const double ds = region_volume_l(mesh, x1f.data(), PN_REGION_STOMACH) - region_volume_l(mesh, x0f.data(), PN_REGION_STOMACH);
+            // The project's one chest-share definition (template_mesh.hpp, chest_share).
+            const TorsoVolumes t0 = torso.volumes_l(x0.data()), t1 = torso.volumes_l(x1.data());
+            const double dc = t1.chest_l - t0.chest_l, ds = t1.stomach_l - t0.stomach_l;
             tr.chest_dv_l = (float)dc;
             tr.stomach_dv_l = (float)ds;
             if (!(dc + ds > 1e-3)) {
                 tr.note = "the predicted maximum inhale does not grow the torso (chest + stomach change " + std::to_string(dc + ds) + " L)";
                 continue;
             }
-            tr.type_raw = (float)(dc / (dc + ds));
+            tr.type_raw = (float)chest_share(t0, t1);
             tr.type = std::clamp(tr.type_raw, 0.f, 1.f);
             tr.bin = std::min<uint32_t>(opt.type_bins - 1, (uint32_t)std::floor(tr.type * opt.type_bins));
             tr.used = true;

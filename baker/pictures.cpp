@@ -117,7 +117,7 @@ Status write_pictures(const RiggedBody& tmpl, const PictureOptions& o, const std
             const BreathScan& s = k ? ss : sc;
             char title[160];
             std::snprintf(title, sizeof title, "%s, full inhale %.2f L, %s (s = %.2f)", who.c_str(),
-                          s.volume_change_l, k ? "stomach" : "chest", s.chest_change_l / s.volume_change_l);
+                          s.volume_change_l, k ? "stomach" : "chest", s.chest_share);
             BodyPicture pic;
             pic.title = title;
             pic.positions = s.positions;

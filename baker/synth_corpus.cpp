@@ -46,6 +46,7 @@ struct SubjectResult {
     BreathingTraits traits;
     double girth = 0, volume_l = 0;
     std::vector<ScanPlan> plans;
+    double trial_s[5] = {0, 0, 0, 0, 0};
     std::vector<BreathScan> scans;  // positions released after writing
     std::vector<std::string> files;
     size_t bytes = 0;
@@ -63,49 +64,48 @@ uint64_t subject_seed(uint64_t seed, int i) {
     return r.next();
 }
 
-std::vector<ScanPlan> plan_scans(Rng& rng, const BreathingTraits& t, const SynthOptions& o) {
+// A trial has one breathing type (the paper assumes the subject keeps it through the trial,
+// section 6.2): drawn once per trial, with a small breath-to-breath variation per scan.
+constexpr double kScanShareSd = 0.02;
+
+std::vector<ScanPlan> plan_scans(Rng& rng, const BreathingTraits& t, const SynthOptions& o, double trial_s[5]) {
     std::vector<ScanPlan> plans;
-    auto add = [&](int trial, int index, double v, double s) {
+    auto add = [&](int trial, int index, double v) {
         ScanPlan p;
         p.trial = trial;
         p.index = index;
         p.target.v_l = v;
-        p.target.s = std::clamp(s, 0.02, 0.98);
+        p.target.s = std::clamp(trial_s[trial] + rng.normal(0, kScanShareSd), 0.02, 0.98);
         p.target.seed = rng.next() | 1;
         plans.push_back(p);
     };
     // Each draw is its own statement: function arguments are evaluated in an unspecified order
-    // (g++ and clang differ), which would make the corpus depend on the compiler. The order is
-    // the one g++ used (breathing type before the breath's phase), so g++ corpora keep their bytes.
+    // (g++ and clang differ), which would make the corpus depend on the compiler.
+    trial_s[T_NORMAL] = std::clamp(t.normal_share + rng.normal(0, 0.03), 0.05, 0.95);
+    // Deliberate chest breathing: the rib cage does nearly all of it; stomach breathing the reverse.
+    trial_s[T_CHEST] = std::clamp(rng.normal(0.88, 0.04), 0.05, 0.95);
+    trial_s[T_STOMACH] = std::clamp(rng.normal(0.15, 0.05), 0.05, 0.95);
+    // Extremes: bigger breaths are more rib-cage led (Verschakelen 1995).
+    trial_s[T_FULL_INHALE] = std::clamp(t.normal_share + 0.08 + rng.normal(0, 0.03), 0.05, 0.95);
+    trial_s[T_FULL_EXHALE] = std::clamp(t.normal_share + rng.normal(0, 0.03), 0.05, 0.95);
     for (int k = 0; k < o.scans_per_trial; ++k) {
         const double vt = t.tidal_l * std::clamp(rng.normal(1.0, 0.15), 0.6, 1.5);  // breath-to-breath variation
-        const double s = t.normal_share + rng.normal(0, 0.03);
         const double v = cycle_volume(vt, rng.uniform());
-        add(T_NORMAL, k, v, s);
+        add(T_NORMAL, k, v);
     }
-    for (int k = 0; k < o.scans_per_trial; ++k) {
-        // Deliberate chest breathing: deeper breaths, the rib cage does nearly all of it.
-        const double vt = t.tidal_l * rng.uniform(1.2, 2.2);
-        const double s = rng.normal(0.88, 0.04);
-        const double v = cycle_volume(vt, rng.uniform());
-        add(T_CHEST, k, v, s);
-    }
-    for (int k = 0; k < o.scans_per_trial; ++k) {
-        const double vt = t.tidal_l * rng.uniform(1.2, 2.2);
-        const double s = rng.normal(0.15, 0.05);
-        const double v = cycle_volume(vt, rng.uniform());
-        add(T_STOMACH, k, v, s);
-    }
-    // Extremes: bigger breaths are more rib-cage led (Verschakelen 1995).
+    for (int trial : {T_CHEST, T_STOMACH})
+        for (int k = 0; k < o.scans_per_trial; ++k) {
+            const double vt = t.tidal_l * rng.uniform(1.2, 2.2);  // deliberate, deeper breaths
+            const double v = cycle_volume(vt, rng.uniform());
+            add(trial, k, v);
+        }
     for (int k = 0; k < o.extremes; ++k) {
-        const double s = t.normal_share + 0.08 + rng.normal(0, 0.03);
         const double v = t.ic_l * rng.uniform(0.9, 1.0);
-        add(T_FULL_INHALE, k, v, s);
+        add(T_FULL_INHALE, k, v);
     }
     for (int k = 0; k < o.extremes; ++k) {
-        const double s = t.normal_share + rng.normal(0, 0.03);
         const double v = -t.erv_l * rng.uniform(0.85, 1.0);
-        add(T_FULL_EXHALE, k, v, s);
+        add(T_FULL_EXHALE, k, v);
     }
     return plans;
 }
@@ -362,7 +362,7 @@ Status write_synthetic_corpus(const RiggedBody& tmpl, const SynthOptions& o, con
             r.volume_l = body.volume_l;
             r.traits = sample_traits(rng, body);
             const Breather breather(tmpl, body, r.traits);
-            r.plans = plan_scans(rng, r.traits, o);
+            r.plans = plan_scans(rng, r.traits, o, r.trial_s);
             for (const ScanPlan& p : r.plans) {
                 if (stop) return;
                 BreathScan scan = breather.breathe(p.target);
@@ -405,7 +405,7 @@ Status write_synthetic_corpus(const RiggedBody& tmpl, const SynthOptions& o, con
     for (uint32_t v = 0; v < tmpl.mesh.positions.size(); ++v)
         if (tmpl.mesh.positions[v].y < 0.004) anchor.push_back(v);
     manifest["anchor"] = anchor;
-    json scans = json::array(), gt_scans = json::array(), subj = json::array(), gt_subj = json::array();
+    json scans = json::array(), gt_scans = json::array(), gt_trials = json::array(), subj = json::array(), gt_subj = json::array();
     for (const SubjectResult& r : subjects) {
         subj.push_back({{"id", r.id}, {"sex", sex_name(r.shape.sex)}, {"height_m", r.shape.height_m}, {"bmi", r.shape.bmi}});
         gt_subj.push_back({{"id", r.id}, {"shape", shape_json(r.shape)}, {"girth", r.girth}, {"rest_volume_l", r.volume_l},
@@ -417,8 +417,35 @@ Status write_synthetic_corpus(const RiggedBody& tmpl, const SynthOptions& o, con
             gt_scans.push_back({{"file", r.files[k]}, {"subject", r.id}, {"trial", kTrialNames[p.trial]},
                                 {"v_l", p.target.v_l}, {"s", p.target.s},
                                 {"achieved_volume_change_l", s.volume_change_l}, {"achieved_chest_change_l", s.chest_change_l},
+                                {"achieved_stomach_change_l", s.stomach_change_l}, {"achieved_chest_share", s.chest_share},
                                 {"chest_amplitude", s.chest_amplitude}, {"stomach_amplitude", s.stomach_amplitude},
                                 {"pose", pose_json(s.pose)}, {"noise_seed", p.target.seed}});
+        }
+        // Per trial: its drawn type s, and s_fit, the type of the trial's least-squares line
+        // (eq. 7) through the generator's achieved volume changes: the slope of the chest change
+        // over the slope of the torso (chest + stomach) change, both against the mesh's
+        // volume change. A learner that recovers the trial's linear model exactly and measures
+        // it with chest_share (template_mesh.hpp) finds s_fit.
+        for (int trial = 0; trial < 5; ++trial) {
+            std::vector<size_t> ks;
+            for (size_t k = 0; k < r.scans.size(); ++k)
+                if (r.plans[k].trial == trial) ks.push_back(k);
+            if (ks.empty()) continue;
+            double mv = 0, mc = 0, mt = 0;
+            for (size_t k : ks) {
+                const BreathScan& b = r.scans[k];
+                mv += b.volume_change_l / ks.size(), mc += b.chest_change_l / ks.size();
+                mt += (b.chest_change_l + b.stomach_change_l) / ks.size();
+            }
+            double sc = 0, st = 0;
+            for (size_t k : ks) {
+                const BreathScan& b = r.scans[k];
+                sc += (b.volume_change_l - mv) * (b.chest_change_l - mc);
+                st += (b.volume_change_l - mv) * (b.chest_change_l + b.stomach_change_l - mt);
+            }
+            json e = {{"subject", r.id}, {"trial", kTrialNames[trial]}, {"scans", ks.size()}, {"s", r.trial_s[trial]}};
+            e["s_fit"] = st != 0 ? json(sc / st) : json(nullptr);
+            gt_trials.push_back(e);
         }
         total_bytes += r.bytes;
     }
@@ -428,10 +455,11 @@ Status write_synthetic_corpus(const RiggedBody& tmpl, const SynthOptions& o, con
     manifest["subjects"] = subj;
     manifest["template_name"] = tmpl.name;
     json gt;
-    gt["note"] = "Ground truth of the synthetic corpus: true lung volume change v (litres from rest), chest share s, pose and shape. learn never reads this file.";
+    gt["note"] = "Ground truth of the synthetic corpus: true lung volume change v (litres from rest), chest share s (chest / (chest + stomach) volume change of the closed torso regions), pose and shape, per scan, trial and subject. learn never reads this file.";
     gt["seed"] = o.seed;
     gt["subjects"] = gt_subj;
     gt["scans"] = gt_scans;
+    gt["trials"] = gt_trials;
     const std::string mtext = manifest.dump(1, ' ', false, nlohmann::json::error_handler_t::replace), gtext = gt.dump(1, ' ', false, nlohmann::json::error_handler_t::replace);
     total_bytes += mtext.size() + gtext.size();
     if (Status s = write_file_atomic(tmp + "/ground_truth.json", gtext); !s) return fail(s);
@@ -444,6 +472,57 @@ Status write_synthetic_corpus(const RiggedBody& tmpl, const SynthOptions& o, con
         summary->scans = total_scans;
         summary->bytes = total_bytes;
         summary->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+    return {};
+}
+
+Status read_synth_ground_truth(const std::string& dir, SynthGroundTruth& out) {
+    const std::string path = dir + "/ground_truth.json";
+    AlignedBytes bytes;
+    if (Status s = read_file(path, bytes); !s) return s;
+    out = SynthGroundTruth{};
+    try {
+        const json gt = json::parse(std::string((const char*)bytes.data(), bytes.size()));
+        out.seed = gt.at("seed").get<uint64_t>();
+        for (const json& j : gt.at("subjects")) {
+            SynthSubjectTruth t;
+            t.id = j.at("id").get<std::string>();
+            const json& sh = j.at("shape");
+            t.shape.sex = sh.at("sex").get<std::string>() == "female" ? BodySex::female : BodySex::male;
+            t.shape.height_m = sh.at("height_m");
+            t.shape.bmi = sh.at("bmi");
+            t.shape.muscularity = sh.at("muscularity");
+            t.shape.leg_length = sh.at("leg_length");
+            t.shape.arm_length = sh.at("arm_length");
+            t.shape.shoulder_width = sh.at("shoulder_width");
+            t.shape.hip_width = sh.at("hip_width");
+            t.shape.bust = sh.at("bust");
+            const json& tr = j.at("traits");
+            BreathingTraits& b = t.traits;
+            b.age = tr.at("age"), b.vital_capacity_l = tr.at("vital_capacity_l"), b.erv_l = tr.at("erv_l"), b.ic_l = tr.at("ic_l");
+            b.tidal_l = tr.at("tidal_l"), b.normal_share = tr.at("normal_share"), b.pump = tr.at("pump");
+            b.belly_peak = tr.at("belly_peak"), b.belly_lateral = tr.at("belly_lateral");
+            b.kyphosis_range_deg = tr.at("kyphosis_range_deg"), b.shoulder_rise_m = tr.at("shoulder_rise_m");
+            b.rock_deg_per_l = tr.at("rock_deg_per_l"), b.drift_deg = tr.at("drift_deg"), b.noise_mm = tr.at("noise_mm");
+            t.rest_volume_l = j.at("rest_volume_l");
+            out.subjects.push_back(std::move(t));
+        }
+        for (const json& j : gt.at("scans")) {
+            SynthScanTruth t;
+            t.file = j.at("file").get<std::string>(), t.subject = j.at("subject").get<std::string>(), t.trial = j.at("trial").get<std::string>();
+            t.v_l = j.at("v_l"), t.s = j.at("s");
+            t.volume_change_l = j.at("achieved_volume_change_l"), t.chest_change_l = j.at("achieved_chest_change_l");
+            t.stomach_change_l = j.at("achieved_stomach_change_l"), t.chest_share = j.at("achieved_chest_share");
+            out.scans.push_back(std::move(t));
+        }
+        for (const json& j : gt.at("trials")) {
+            SynthTrialTruth t;
+            t.subject = j.at("subject").get<std::string>(), t.trial = j.at("trial").get<std::string>(), t.scans = j.at("scans"), t.s = j.at("s");
+            t.s_fit = j.at("s_fit").is_null() ? NAN : j.at("s_fit").get<double>();
+            out.trials.push_back(std::move(t));
+        }
+    } catch (const std::exception& e) {
+        return Status::error(path + ": " + e.what());
     }
     return {};
 }

@@ -114,71 +114,121 @@ double mesh_volume_l(const TemplateMesh& m, const float* x) {
     return vol / 6.0 * 1000.0;
 }
 
+double chest_share(const TorsoVolumes& from, const TorsoVolumes& to) {
+    const double dc = to.chest_l - from.chest_l, dt = to.torso_l() - from.torso_l();
+    return dt != 0 ? dc / dt : std::nan("");
+}
+
+void TorsoRegions::init(const uint32_t* tri, size_t F, const uint8_t* region, const float* rest, size_t V) {
+    triangles_.assign(tri, tri + F * 3);
+    // Weld: every vertex maps to the lowest-numbered vertex at exactly its rest position.
+    std::vector<uint32_t> order(V), weld(V);
+    for (size_t i = 0; i < V; ++i) order[i] = (uint32_t)i;
+    auto key = [&](uint32_t i) { return std::array<float, 3>{rest[i * 3], rest[i * 3 + 1], rest[i * 3 + 2]}; };
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key(a) < key(b); });
+    for (size_t k = 0; k < V; ++k) weld[order[k]] = (k > 0 && key(order[k]) == key(order[k - 1])) ? weld[order[k - 1]] : order[k];
+    for (int r = 0; r < 2; ++r) {
+        const uint8_t label = r == 0 ? PN_REGION_CHEST : PN_REGION_STOMACH;
+        Region& g = regions_[r];
+        g = Region{};
+        for (size_t t = 0; t < F; ++t)
+            if (region[t] == label) g.faces.push_back((uint32_t)t);
+        // Directed edges of the region (welded ids); an edge is on the boundary when its reverse
+        // is absent from the region.
+        std::vector<std::array<uint32_t, 2>> directed;
+        directed.reserve(g.faces.size() * 3);
+        for (uint32_t t : g.faces)
+            for (int e = 0; e < 3; ++e) {
+                const uint32_t a = weld[tri[t * 3 + e]], b = weld[tri[t * 3 + (e + 1) % 3]];
+                if (a != b) directed.push_back({a, b});
+            }
+        std::vector<std::array<uint32_t, 2>> sorted = directed;
+        std::sort(sorted.begin(), sorted.end());
+        for (const auto& e : directed)
+            if (!std::binary_search(sorted.begin(), sorted.end(), std::array<uint32_t, 2>{e[1], e[0]})) g.boundary.push_back(e);
+        // Loops: connected components of the boundary edges (union-find over their vertices).
+        std::unordered_map<uint32_t, uint32_t> parent;
+        auto find = [&](uint32_t i) {
+            auto it = parent.find(i);
+            if (it == parent.end()) return parent[i] = i;
+            while (parent[i] != i) i = parent[i] = parent[parent[i]];
+            return i;
+        };
+        for (const auto& e : g.boundary) {
+            const uint32_t a = find(e[0]), b = find(e[1]);
+            if (a != b) parent[std::max(a, b)] = std::min(a, b);
+        }
+        std::vector<uint32_t> verts;
+        for (const auto& e : g.boundary) verts.push_back(e[0]), verts.push_back(e[1]);
+        std::sort(verts.begin(), verts.end());
+        verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+        std::unordered_map<uint32_t, uint32_t> loop_of_root;
+        for (uint32_t v : verts) {  // ascending vertex order: loop numbering is deterministic
+            const uint32_t root = find(v);
+            auto [it, fresh] = loop_of_root.emplace(root, (uint32_t)g.loop_vertices.size());
+            if (fresh) g.loop_vertices.emplace_back();
+            g.loop_vertices[it->second].push_back(v);
+        }
+        for (const auto& e : g.boundary) g.loop_of_edge.push_back(loop_of_root[find(e[0])]);
+    }
+}
+
+size_t TorsoRegions::loop_count(uint8_t region) const {
+    return region == PN_REGION_CHEST ? regions_[0].loop_vertices.size() : region == PN_REGION_STOMACH ? regions_[1].loop_vertices.size() : 0;
+}
+
+template <class T>
+TorsoVolumes TorsoRegions::eval(const T* x) const {
+    double out[2] = {0, 0};
+    for (int r = 0; r < 2; ++r) {
+        const Region& g = regions_[r];
+        if (g.faces.empty()) continue;
+        auto pos = [&](uint32_t i, double* p) {
+            for (int k = 0; k < 3; ++k) p[k] = (double)x[size_t(i) * 3 + k];
+        };
+        // Signed tetrahedra from a reference point on the region (small sums); the surface is
+        // closed, so the result does not depend on it.
+        double o[3];
+        pos(triangles_[g.faces[0] * 3], o);
+        auto cone = [&](const double* p0, const double* p1, const double* p2) {
+            const double a[3] = {p0[0] - o[0], p0[1] - o[1], p0[2] - o[2]}, b[3] = {p1[0] - o[0], p1[1] - o[1], p1[2] - o[2]},
+                         c[3] = {p2[0] - o[0], p2[1] - o[1], p2[2] - o[2]};
+            return a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+        };
+        double vol = 0, p0[3], p1[3], p2[3];
+        for (uint32_t t : g.faces) {
+            pos(triangles_[t * 3], p0);
+            pos(triangles_[t * 3 + 1], p1);
+            pos(triangles_[t * 3 + 2], p2);
+            vol += cone(p0, p1, p2);
+        }
+        std::vector<std::array<double, 3>> apex(g.loop_vertices.size());
+        for (size_t l = 0; l < apex.size(); ++l) {
+            double c[3] = {0, 0, 0}, p[3];
+            for (uint32_t v : g.loop_vertices[l]) {
+                pos(v, p);
+                for (int k = 0; k < 3; ++k) c[k] += p[k];
+            }
+            for (int k = 0; k < 3; ++k) apex[l][k] = c[k] / double(g.loop_vertices[l].size());
+        }
+        for (size_t e = 0; e < g.boundary.size(); ++e) {  // cap triangle (b, a, apex)
+            pos(g.boundary[e][1], p0);
+            pos(g.boundary[e][0], p1);
+            vol += cone(p0, p1, apex[g.loop_of_edge[e]].data());
+        }
+        out[r] = vol / 6.0 * 1000.0;
+    }
+    return {out[0], out[1]};
+}
+
+TorsoVolumes TorsoRegions::volumes_l(const float* x) const { return eval(x); }
+TorsoVolumes TorsoRegions::volumes_l(const double* x) const { return eval(x); }
+
 double region_volume_l(const TemplateMesh& m, const float* x, uint8_t region) {
-    const size_t F = m.triangle_count(), V = m.vertex_count();
-    // Boundary edges: edges of region triangles whose reverse edge lies outside the region.
-    std::unordered_map<uint64_t, uint8_t> inside;  // directed edge -> in region
-    inside.reserve(F * 3);
-    for (size_t t = 0; t < F; ++t)
-        for (int e = 0; e < 3; ++e) {
-            const uint64_t a = m.triangles[t * 3 + e], b = m.triangles[t * 3 + (e + 1) % 3];
-            inside[(a << 32) | b] = m.region[t] == region;
-        }
-    std::vector<std::pair<uint32_t, uint32_t>> boundary;
-    for (size_t t = 0; t < F; ++t) {
-        if (m.region[t] != region) continue;
-        for (int e = 0; e < 3; ++e) {
-            const uint32_t a = m.triangles[t * 3 + e], b = m.triangles[t * 3 + (e + 1) % 3];
-            const auto it = inside.find((uint64_t(b) << 32) | a);
-            if (it == inside.end() || !it->second) boundary.emplace_back(a, b);
-        }
-    }
-    // Loops: connected components of the boundary edges (union-find over their vertices).
-    std::vector<uint32_t> parent(V);
-    for (size_t i = 0; i < V; ++i) parent[i] = (uint32_t)i;
-    auto find = [&](uint32_t i) {
-        while (parent[i] != i) i = parent[i] = parent[parent[i]];
-        return i;
-    };
-    for (auto [a, b] : boundary) parent[find(a)] = find(b);
-    std::unordered_map<uint32_t, std::array<double, 4>> apex;  // loop root -> sum x, y, z, count
-    for (auto [a, b] : boundary) {
-        std::array<double, 4>& c = apex[find(a)];
-        for (int k = 0; k < 3; ++k) c[k] += x[size_t(a) * 3 + k];
-        c[3] += 1;
-    }
-    // Closed surface: the region's triangles plus, per boundary edge (a, b), the cap triangle
-    // (b, a, apex of its loop). Signed tetrahedra from a reference point near the region.
-    double o[3] = {0, 0, 0};
-    if (!boundary.empty()) {
-        for (auto [a, b] : boundary)
-            for (int k = 0; k < 3; ++k) o[k] += x[size_t(a) * 3 + k];
-        for (double& c : o) c /= double(boundary.size());
-    }
-    auto cone = [&](const double* p0, const double* p1, const double* p2) {
-        const double a[3] = {p0[0] - o[0], p0[1] - o[1], p0[2] - o[2]}, b[3] = {p1[0] - o[0], p1[1] - o[1], p1[2] - o[2]},
-                     c[3] = {p2[0] - o[0], p2[1] - o[1], p2[2] - o[2]};
-        return a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
-    };
-    auto pos = [&](uint32_t i, double* p) {
-        for (int k = 0; k < 3; ++k) p[k] = x[size_t(i) * 3 + k];
-    };
-    double vol = 0, p0[3], p1[3], p2[3];
-    for (size_t t = 0; t < F; ++t) {
-        if (m.region[t] != region) continue;
-        pos(m.triangles[t * 3], p0);
-        pos(m.triangles[t * 3 + 1], p1);
-        pos(m.triangles[t * 3 + 2], p2);
-        vol += cone(p0, p1, p2);
-    }
-    for (auto [a, b] : boundary) {
-        const std::array<double, 4>& c = apex[find(a)];
-        const double ap[3] = {c[0] / c[3], c[1] / c[3], c[2] / c[3]};
-        pos(b, p0);
-        pos(a, p1);
-        vol += cone(p0, p1, ap);
-    }
-    return vol / 6.0 * 1000.0;
+    TorsoRegions t;
+    t.init(m);
+    const TorsoVolumes v = t.volumes_l(x);
+    return region == PN_REGION_CHEST ? v.chest_l : region == PN_REGION_STOMACH ? v.stomach_l : 0.0;
 }
 
 }  // namespace pneuma::baker

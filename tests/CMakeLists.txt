@@ -49,18 +49,21 @@ if(PNEUMA_BUILD_BAKER)
     ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_SETUP body_template)
   doctest_discover_tests(pneuma_body_tests TEST_PREFIX "body: " PROPERTIES
     ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_REQUIRED body_template)
-  # Learning (issue 4) over a test-only synthetic corpus fixture (corpus_fixture.*), and the
-  # fixture as a command for scripts/learn-scale.sh (paper-scale timing).
+  # Learning (issue 4): its targets on synth's own corpus (test_learn_synth.cpp, which shares
+  # the body tests' template cache), the model format, bins and limits on a small test-only
+  # fixture corpus (corpus_fixture.*, test_learn.cpp), and the fixture as a command for
+  # scripts/learn-scale.sh (paper-scale timing).
   find_package(Eigen3 3.4 CONFIG REQUIRED)
   find_package(nlohmann_json 3.11 CONFIG REQUIRED)
   add_library(pneuma_corpus_fixture STATIC corpus_fixture.cpp)
   target_link_libraries(pneuma_corpus_fixture PUBLIC pneuma::baker Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
-  add_executable(pneuma_learn_tests main.cpp test_learn.cpp test_learn_tool.cpp)
+  add_executable(pneuma_learn_tests main.cpp test_learn.cpp test_learn_synth.cpp test_learn_tool.cpp)
   target_link_libraries(pneuma_learn_tests PRIVATE pneuma_corpus_fixture doctest::doctest)
   target_compile_definitions(pneuma_learn_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>"
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   add_dependencies(pneuma_learn_tests pneuma-bake)
-  doctest_discover_tests(pneuma_learn_tests TEST_PREFIX "learn: ")
+  doctest_discover_tests(pneuma_learn_tests TEST_PREFIX "learn: " PROPERTIES
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_REQUIRED body_template)
   add_executable(pneuma_make_corpus make_corpus.cpp)
   target_link_libraries(pneuma_make_corpus PRIVATE pneuma_corpus_fixture)
 endif()

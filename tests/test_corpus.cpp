@@ -114,12 +114,16 @@ TEST_CASE("corpus: manifest, template and scans follow the documented format, gr
             p.bust = sh["bust"];
             const ShapedBody rest = make_body(t, p);
             const double dv = (mesh_volume(scan.positions, t.mesh.triangles) - mesh_volume(rest.positions, t.mesh.triangles)) * 1000;
+            // Chest share: chest / (chest + stomach) change of the closed regions (template_mesh.hpp).
             const double dc = (capped_region_volume(regions[0], scan.positions, t.mesh.triangles) -
                                capped_region_volume(regions[0], rest.positions, t.mesh.triangles)) * 1000;
+            const double ds = (capped_region_volume(regions[1], scan.positions, t.mesh.triangles) -
+                               capped_region_volume(regions[1], rest.positions, t.mesh.triangles)) * 1000;
             const double v = g["v_l"], s = g["s"];
-            INFO(e["file"].get<std::string>() << ": v " << v << " measured " << dv << ", s " << s << " measured " << dc / dv);
+            INFO(e["file"].get<std::string>() << ": v " << v << " measured " << dv << ", s " << s << " measured " << dc / (dc + ds));
             CHECK(std::fabs(dv - v) < 0.01 * std::fabs(v) + 2e-4);
-            CHECK(std::fabs(dc / dv - s) < 0.02);
+            CHECK(std::fabs(dc / (dc + ds) - s) < 0.02);
+            CHECK(std::fabs(g["achieved_chest_share"].get<double>() - dc / (dc + ds)) < 1e-3);
         }
     }
     CHECK(trials["normal"] == 4);
@@ -277,9 +281,9 @@ TEST_CASE("any template: MakeHuman base.obj (body group) is imported, rigged, sh
     const Breather br(b, body, sample_traits(rng, body));
     const BreathScan scan = br.breathe({1.0, 0.6, 7, true});
     const double dv = br.volume_l(scan.positions) - br.volume_l(body.positions);
-    const double dc = br.chest_volume_l(scan.positions) - br.chest_volume_l(body.positions);
+    const double share = chest_share(br.torso_volumes_l(body.positions), br.torso_volumes_l(scan.positions));
     CHECK(dv == doctest::Approx(1.0).epsilon(0.01));
-    CHECK(dc / dv == doctest::Approx(0.6).epsilon(0.02 / 0.6));
+    CHECK(share == doctest::Approx(0.6).epsilon(0.02 / 0.6));
     // A corpus on this template: its template.ply is the imported mesh, scans in its order.
     const std::string dir = temp_dir("mh");
     SynthOptions o;

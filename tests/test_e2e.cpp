@@ -23,6 +23,7 @@
 #include "pneuma/baker/model_file.hpp"
 #include "pneuma/baker/shape_space.hpp"
 #include "pneuma/baker/synth_corpus.hpp"
+#include "pneuma/baker/template_mesh.hpp"
 #include "pneuma/pneuma.h"
 
 using namespace pneuma::baker;
@@ -57,14 +58,11 @@ Semantics measure_asset(const std::vector<uint8_t>& pnb, const std::vector<float
         if (c == BodyClass::Head || c == BodyClass::Hand || c == BodyClass::Foot)
             for (int k = 0; k < 3; ++k) extremity[tri[t * 3 + k]] = 1;
     }
-    std::array<double, 3> centre{0, 0, 0};
-    size_t nc = 0;
-    for (size_t t = 0; t < tri.size() / 3; ++t)
-        if (region[t] != kRegionNone)
-            for (int k = 0; k < 3; ++k, ++nc)
-                for (int d = 0; d < 3; ++d) centre[d] += x[size_t(tri[t * 3 + k]) * 3 + d];
-    for (double& c : centre) c /= (double)nc;
-    const double v0 = triangle_mesh_volume_l(x, tri), c0 = triangle_region_volume_l(x, tri, region, kRegionChest, centre);
+    // Chest share by the project's one definition (template_mesh.hpp).
+    TorsoRegions torso;
+    torso.init(tri.data(), tri.size() / 3, region.data(), x.data(), N);
+    const double v0 = triangle_mesh_volume_l(x, tri);
+    const TorsoVolumes t0 = torso.volumes_l(x.data());
     std::vector<float> w(M), d(size_t(N) * 3), y(x.size());
     for (float s : {0.f, 0.1f, 0.25f, 0.5f, 0.75f, 0.9f, 1.f})
         for (float v : {-1.f, -0.5f, 0.f, 0.5f, 1.f, 2.f, 3.f}) {
@@ -74,7 +72,7 @@ Semantics measure_asset(const std::vector<uint8_t>& pnb, const std::vector<float
             REQUIRE(pn_evaluate(&job) == PN_OK);
             for (size_t i = 0; i < y.size(); ++i) y[i] = x[i] + d[i];
             const double dv = triangle_mesh_volume_l(y, tri) - v0;
-            const double dc = triangle_region_volume_l(y, tri, region, kRegionChest, centre) - c0;
+            const double share = chest_share(t0, torso.volumes_l(y.data()));
             double dmax = 0;
             for (uint32_t i = 0; i < N; ++i) {
                 const double m = std::sqrt((double)d[i * 3] * d[i * 3] + (double)d[i * 3 + 1] * d[i * 3 + 1] + (double)d[i * 3 + 2] * d[i * 3 + 2]);
@@ -86,7 +84,7 @@ Semantics measure_asset(const std::vector<uint8_t>& pnb, const std::vector<float
                 continue;
             }
             r.volume = std::max(r.volume, std::fabs(dv - v) / std::fabs(v));
-            if (std::fabs(v) >= 0.5f) r.chest = std::max(r.chest, std::fabs(dc / dv - s));
+            if (std::fabs(v) >= 0.5f) r.chest = std::max(r.chest, std::fabs(share - s));
         }
     return r;
 }

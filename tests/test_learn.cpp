@@ -1,5 +1,11 @@
-// The learning pipeline (paper sections 4-6) on the test fixture's synthetic corpus
-// (corpus_fixture.hpp), whose ground truth the learner never sees.
+// The learning pipeline (paper sections 4-6) on the test fixture's corpus (corpus_fixture.hpp),
+// whose ground truth the learner never sees. Issue 4's accuracy targets (Poisson
+// reconstruction, principal angles, trial types, held-out prediction, same bytes) run on
+// synth's own corpus in test_learn_synth.cpp. The fixture stays for what synth cannot give:
+// a 146-vertex template small enough for the golden .pnml and its byte-level damage tests, a
+// corpus with only one trial type (synth always scans normal, chest and stomach trials) for
+// the sparse and empty type bins, the memory-budget spill on a tiny shape matrix, and exact
+// closed-form fields for the region-volume invariants.
 #include <doctest/doctest.h>
 
 #include <Eigen/Dense>
@@ -43,185 +49,7 @@ const Learned& learned() {
     return l;
 }
 
-// Part rotations applied to the shape gradients: R_l S_t per triangle (eq. 4 with Q = I).
-std::vector<double> posed_gradients(const TemplateMesh& m, const ScanFit& fit) {
-    const size_t F = m.triangle_count(), P = m.part_names.size();
-    std::vector<double> R(P * 9), g(F * 9);
-    for (size_t l = 0; l < P; ++l) {
-        const double r[3] = {fit.pose[l * 3], fit.pose[l * 3 + 1], fit.pose[l * 3 + 2]};
-        axis_angle_to_matrix(r, &R[l * 9]);
-    }
-    for (size_t t = 0; t < F; ++t) {
-        const double* Rl = &R[m.part[t] * 9];
-        for (int i = 0; i < 3; ++i)
-            for (int j = 0; j < 3; ++j) {
-                double acc = 0;
-                for (int k = 0; k < 3; ++k) acc += Rl[i * 3 + k] * fit.shape[t * 9 + k * 3 + j];
-                g[t * 9 + i * 3 + j] = acc;
-            }
-    }
-    return g;
-}
-
-// Largest principal angle (degrees) between the column spans of A and B.
-double principal_angle_deg(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
-    const Eigen::MatrixXd Qa = Eigen::HouseholderQR<Eigen::MatrixXd>(A).householderQ() * Eigen::MatrixXd::Identity(A.rows(), A.cols());
-    const Eigen::MatrixXd Qb = Eigen::HouseholderQR<Eigen::MatrixXd>(B).householderQ() * Eigen::MatrixXd::Identity(B.rows(), B.cols());
-    const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Qa.transpose() * Qb).singularValues();
-    return std::acos(std::clamp(sv.minCoeff(), -1.0, 1.0)) * 180.0 / M_PI;
-}
-
 }  // namespace
-
-TEST_CASE("a scan's own S, through the Poisson solve, reproduces the scan within 0.5 mm RMS") {
-    FixtureCorpus& c = fixture();
-    TemplateMesh mesh = c.mesh();
-    resolve_anchor(mesh);
-    ShapeFitter fitter;
-    REQUIRE(fitter.init(mesh, LearnOptions{}.beta).ok());
-    PoissonSolver poisson;
-    REQUIRE(poisson.init(mesh).ok());
-    double worst = 0;
-    for (size_t i : {size_t(0), size_t(7), c.scan_count() / 2, c.scan_count() - 1}) {
-        Scan scan;
-        REQUIRE(c.read(i, scan).ok());
-        ScanFit fit;
-        fitter.fit(scan.vertices.data(), fit);
-        const std::vector<double> g = posed_gradients(mesh, fit);
-        std::vector<double> x(mesh.vertex_count() * 3);
-        poisson.solve(g.data(), x.data());
-        worst = std::max(worst, pneuma_test::aligned_rms(x, scan.vertices));
-    }
-    MESSAGE("worst Poisson reconstruction RMS: " << worst * 1e3 << " mm (vertex noise " << FixtureOptions{}.noise_mm << " mm per axis)");
-    CHECK(worst < 0.5e-3);
-}
-
-TEST_CASE("the first two components span the generator's chest and stomach directions") {
-    const Learned& l = learned();
-    FixtureCorpus& c = fixture();
-    TemplateMesh mesh = c.mesh();
-    ShapeFitter fitter;
-    REQUIRE(fitter.init(mesh, l.model.beta).ok());
-    // The generator's directions in the gradient domain: S of the template displaced by one
-    // litre of each field, minus S of the template.
-    ScanFit rest, chest, stomach;
-    fitter.fit(mesh.vertices.data(), rest);
-    std::vector<float> x(mesh.vertices.size());
-    for (size_t i = 0; i < x.size(); ++i) x[i] = mesh.vertices[i] + c.truth().chest_field[i];
-    fitter.fit(x.data(), chest);
-    for (size_t i = 0; i < x.size(); ++i) x[i] = mesh.vertices[i] + c.truth().stomach_field[i];
-    fitter.fit(x.data(), stomach);
-    const size_t R = mesh.triangle_count() * 9;
-    Eigen::MatrixXd truth(R, 2), learnt(R, 2);
-    for (size_t r = 0; r < R; ++r) {
-        truth(r, 0) = chest.shape[r] - rest.shape[r];
-        truth(r, 1) = stomach.shape[r] - rest.shape[r];
-        learnt(r, 0) = l.model.bases[r];
-        learnt(r, 1) = l.model.bases[R + r];
-    }
-    const double angle = principal_angle_deg(truth, learnt);
-    MESSAGE("largest principal angle: " << angle << " degrees (vertex noise " << FixtureOptions{}.noise_mm << " mm per axis, "
-                                        << fixture().scan_count() << " scans); variance explained by the first two: "
-                                        << l.model.components[0].variance_explained + l.model.components[1].variance_explained);
-    CHECK(angle <= 10.0);
-}
-
-TEST_CASE("recovered trial types match the ground truth within 0.05 mean absolute error") {
-    const Learned& l = learned();
-    const auto& truth = fixture().truth();
-    REQUIRE(l.report.trials.size() == truth.trials.size());
-    double err = 0, worst = 0;
-    for (size_t t = 0; t < truth.trials.size(); ++t) {
-        const TrialReport& tr = l.report.trials[t];
-        REQUIRE(tr.trial == truth.trials[t].name);
-        REQUIRE(tr.subject == "s" + std::to_string(100 + truth.trials[t].subject));
-        CHECK(tr.used);
-        const double e = std::fabs(tr.type - truth.trials[t].type);
-        err += e;
-        worst = std::max(worst, e);
-    }
-    err /= double(truth.trials.size());
-    MESSAGE("type MAE " << err << ", worst " << worst << " over " << truth.trials.size() << " trials");
-    CHECK(err <= 0.05);
-}
-
-TEST_CASE("the model predicts a held-out subject's scans from (s, v) near the noise floor") {
-    FixtureOptions o;
-    FixtureCorpus c(o);
-    const auto& truth = c.truth();
-    const uint32_t held = o.subjects - 1;
-    std::vector<size_t> train, test;
-    for (size_t i = 0; i < c.scan_count(); ++i) (truth.trials[c.trial_of(i)].subject == held ? test : train).push_back(i);
-    pneuma_test::SubsetSource source(c, train);
-    LearnedModel model;
-    REQUIRE(learn_model(source, LearnOptions{}, {}, model).ok());
-    TemplateMesh mesh = c.mesh();
-    resolve_anchor(mesh);
-    ShapeFitter fitter;
-    REQUIRE(fitter.init(mesh, model.beta).ok());
-    // The held-out subject's intrinsic shape and static pose as the learner defines them: the
-    // mean S and mean pose of the subject's scans; v against the mean mesh's volume.
-    const size_t V = mesh.vertex_count(), F = mesh.triangle_count(), P = mesh.part_names.size();
-    std::vector<float> D(F * 9, 0.f), a(P * 3, 0.f), mean(V * 3, 0.f);
-    std::vector<std::vector<float>> scans(test.size());
-    std::vector<double> vol(test.size());
-    for (size_t k = 0; k < test.size(); ++k) {
-        Scan s;
-        REQUIRE(c.read(test[k], s).ok());
-        ScanFit fit;
-        fitter.fit(s.vertices.data(), fit);
-        for (size_t r = 0; r < F * 9; ++r) D[r] += fit.shape[r] / float(test.size());
-        for (size_t r = 0; r < P * 3; ++r) a[r] += fit.pose[r] / float(test.size());
-        for (size_t r = 0; r < V * 3; ++r) mean[r] += s.vertices[r] / float(test.size());
-        vol[k] = fit.volume_l;
-        scans[k] = std::move(s.vertices);
-    }
-    const double rest_volume = mesh_volume_l(mesh, mean.data());
-    BreathScape scape;
-    REQUIRE(scape.init(model).ok());
-    double ss = 0, ss_rest = 0;
-    for (size_t k = 0; k < test.size(); ++k) {
-        BreathParams p;
-        p.s = truth.trials[c.trial_of(test[k])].type;
-        p.v = vol[k] - rest_volume;
-        p.gender = truth.subject_sex[held] == Sex::female ? 1.0 : 0.0;
-        p.intrinsic_shape = D.data();
-        p.pose = a.data();
-        std::vector<double> x;
-        scape.reconstruct(p, x);
-        const double e = pneuma_test::aligned_rms(x, scans[k]);
-        p.v = 0;
-        p.pose_intensity = 0;
-        p.s = 0.5;
-        scape.reconstruct(p, x);
-        const double e0 = pneuma_test::aligned_rms(x, scans[k]);
-        ss += e * e;
-        ss_rest += e0 * e0;
-    }
-    const double rms = std::sqrt(ss / test.size()), rms_rest = std::sqrt(ss_rest / test.size());
-    const double floor = o.noise_mm * 1e-3 * std::sqrt(3.0);  // RMS length of the vertex noise
-    MESSAGE("held-out prediction RMS " << rms * 1e3 << " mm; noise floor " << floor * 1e3 << " mm; without breathing "
-                                       << rms_rest * 1e3 << " mm");
-    CHECK(rms < 1.5 * floor);
-    CHECK(rms < 0.5 * rms_rest);
-}
-
-TEST_CASE("the same corpus gives the same model bytes, whatever the thread count") {
-    const Learned& l = learned();
-    std::vector<uint8_t> a, b, c;
-    REQUIRE(write_model(l.model, a).ok());
-    LearnOptions one;
-    one.threads = 1;
-    LearnedModel m1;
-    REQUIRE(learn_model(fixture(), one, {}, m1).ok());
-    REQUIRE(write_model(m1, b).ok());
-    CHECK(a == b);
-    LearnedModel back;
-    const Status s = read_model(a, "model", back);
-    REQUIRE_MESSAGE(s.ok(), s.message());
-    REQUIRE(write_model(back, c).ok());
-    CHECK(a == c);
-}
 
 TEST_CASE("BreathSCAPE keeps the feet in place and the volume follows v") {
     const Learned& l = learned();
@@ -422,4 +250,39 @@ TEST_CASE("region volumes are closed per boundary loop: rigid-motion invariant, 
     for (size_t i = 0; i < V * 3; ++i) x[i] = m.vertices[i] + c.truth().chest_field[i];
     CHECK(region_volume_l(m, x.data(), PN_REGION_CHEST) - chest == doctest::Approx(1.0).epsilon(0.05));
     CHECK(std::fabs(region_volume_l(m, x.data(), PN_REGION_STOMACH) - stomach) < 0.02);
+}
+
+TEST_CASE("the chest share is one definition: closed regions, seams welded, chest / (chest + stomach) change") {
+    FixtureCorpus& c = fixture();
+    const TemplateMesh& m = c.mesh();
+    const size_t V = m.vertex_count(), F = m.triangle_count();
+    TorsoRegions welded;
+    welded.init(m);
+    // The same surface split at every edge (each triangle with its own three vertices), as a
+    // glTF character split along UV seams is: the same loops and volumes.
+    std::vector<uint32_t> tri(F * 3);
+    std::vector<float> rest(F * 9);
+    for (size_t t = 0; t < F; ++t)
+        for (int k = 0; k < 3; ++k) {
+            tri[t * 3 + k] = uint32_t(t * 3 + k);
+            for (int d = 0; d < 3; ++d) rest[(t * 3 + k) * 3 + d] = m.vertices[size_t(m.triangles[t * 3 + k]) * 3 + d];
+        }
+    TorsoRegions split;
+    split.init(tri.data(), F, m.region.data(), rest.data(), F * 3);
+    CHECK(split.loop_count(PN_REGION_CHEST) == welded.loop_count(PN_REGION_CHEST));
+    CHECK(split.loop_count(PN_REGION_STOMACH) == welded.loop_count(PN_REGION_STOMACH));
+    const TorsoVolumes w0 = welded.volumes_l(m.vertices.data()), s0 = split.volumes_l(rest.data());
+    CHECK(s0.chest_l == doctest::Approx(w0.chest_l).epsilon(1e-9));
+    CHECK(s0.stomach_l == doctest::Approx(w0.stomach_l).epsilon(1e-9));
+    CHECK(w0.chest_l == doctest::Approx(region_volume_l(m, m.vertices.data(), PN_REGION_CHEST)).epsilon(1e-12));
+    // A breath of type 0.3 on the fixture's known fields: chest share 0.3.
+    std::vector<float> x(V * 3), xs(F * 9);
+    for (size_t i = 0; i < V * 3; ++i) x[i] = m.vertices[i] + 0.3f * c.truth().chest_field[i] + 0.7f * c.truth().stomach_field[i];
+    for (size_t t = 0; t < F; ++t)
+        for (int k = 0; k < 3; ++k)
+            for (int d = 0; d < 3; ++d) xs[(t * 3 + k) * 3 + d] = x[size_t(m.triangles[t * 3 + k]) * 3 + d];
+    const double share = chest_share(w0, welded.volumes_l(x.data()));
+    CHECK(share == doctest::Approx(0.3).epsilon(0.05 / 0.3));
+    CHECK(chest_share(s0, split.volumes_l(xs.data())) == doctest::Approx(share).epsilon(1e-9));
+    CHECK(std::isnan(chest_share(w0, w0)));
 }

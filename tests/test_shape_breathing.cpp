@@ -166,10 +166,10 @@ TEST_CASE("breathing: mesh volume change equals v within 1% and chest share equa
                 const BreathScan scan = br.breathe(target);
                 // Measured independently of the generator's bookkeeping.
                 const double dv = br.volume_l(scan.positions) - br.volume_l(b.positions);
-                const double dc = br.chest_volume_l(scan.positions) - br.chest_volume_l(b.positions);
-                INFO("subject " << subject << " v " << v << " s " << s << ": dV " << dv << " chest " << dc);
+                const double share = chest_share(br.torso_volumes_l(b.positions), br.torso_volumes_l(scan.positions));
+                INFO("subject " << subject << " v " << v << " s " << s << ": dV " << dv << " chest share " << share);
                 CHECK(std::fabs(dv - v) <= 0.01 * std::fabs(v));
-                CHECK(std::fabs(dc / dv - s) <= 0.02);
+                CHECK(std::fabs(share - s) <= 0.02);
             }
     }
 }

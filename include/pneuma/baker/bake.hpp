@@ -213,11 +213,9 @@ Status load_breath_csv(const std::string& path, std::vector<BreathSample>& out);
 // share curve or the clip's default share), or anything else as load_breath_csv's CSV.
 Status load_breath_samples(const std::string& path, float rate_hz, std::vector<BreathSample>& out);
 
-// Volume (litres) enclosed by a closed triangle mesh, and the cone volume of one region's
-// triangles from `center` (their difference between two meshes is that region's volume change).
+// Volume (litres) enclosed by a closed triangle mesh. The chest share is measured with
+// TorsoRegions and chest_share (template_mesh.hpp), the project's one definition.
 double triangle_mesh_volume_l(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles);
-double triangle_region_volume_l(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles,
-                                const std::vector<uint8_t>& region, uint8_t which, const std::array<double, 3>& center);
 
 // DisplacementPoisson (the exact path's Poisson solve of G_m on the character): poisson.hpp.
 

@@ -12,12 +12,16 @@
 // inspiration, mostly in the lower thoracic segments (Burgos 2021); shoulder rise near full
 // inspiration (up to ~1 cm, est); forward/back rocking of the whole body about the ankles,
 // larger in women (est). Non-breathing noise: small random pose drift between scans and
-// registration noise of about 1 mm RMS (smooth over a few vertices).
+// registration noise of about 1 mm RMS (smooth over a few centimetres).
 //
 // Calibration: the two field amplitudes are solved (chord Newton, Jacobian from the rest
 // shape) on the final mesh, pose and noise included, so that the closed mesh's volume change
-// equals v and the chest region's capped volume change equals s * v (regions from
-// body_template.hpp). Tests check both to 1% and 0.02.
+// equals v and the chest share equals s, by the project's one definition (template_mesh.hpp,
+// chest_share: the closed chest region's volume change over the closed chest + stomach
+// regions' change, paper sections 3.1 and 6.2; regions from body_template.hpp). Tests check
+// both to 1% and 0.02. The fields are the generator's ground truth: chest_field() and
+// stomach_field() (a corpus's subjects are rebuilt from its ground_truth.json, see
+// synth_corpus.hpp, read_synth_ground_truth).
 #pragma once
 
 #include <array>
@@ -27,6 +31,7 @@
 
 #include "pneuma/baker/body_template.hpp"
 #include "pneuma/baker/shape_space.hpp"
+#include "pneuma/baker/template_mesh.hpp"
 
 namespace pneuma::baker {
 
@@ -68,7 +73,9 @@ struct BreathScan {
     BreathingPose pose;
     double chest_amplitude = 0, stomach_amplitude = 0;  // solved field amplitudes
     double volume_change_l = 0;   // achieved (mesh volume minus rest volume)
-    double chest_change_l = 0;    // achieved change of the chest region
+    double chest_change_l = 0;    // achieved volume change of the closed chest region
+    double stomach_change_l = 0;  // and of the closed stomach region
+    double chest_share = 0;       // achieved chest share: chest / (chest + stomach) change
     int iterations = 0;
 };
 
@@ -85,10 +92,11 @@ public:
     const std::vector<Vec3>& chest_field() const { return chest_; }
     const std::vector<Vec3>& stomach_field() const { return stomach_; }
     double rest_volume_l() const { return rest_volume_; }
-    double rest_chest_l() const { return rest_chest_; }
-    // Volumes (litres) of a mesh in template topology: whole body and chest region.
+    const TorsoVolumes& rest_torso_l() const { return rest_torso_; }
+    // Volumes (litres) of a mesh in template topology: whole body, and the closed chest and
+    // stomach regions (chest_share(rest_torso_l(), torso_volumes_l(p)) is the chest share).
     double volume_l(const std::vector<Vec3>& p) const;
-    double chest_volume_l(const std::vector<Vec3>& p) const;
+    TorsoVolumes torso_volumes_l(const std::vector<Vec3>& p) const;
 
 private:
     void pose_and_noise(const BreathTarget& target, BreathingPose& pose, std::vector<Vec3>& noise) const;
@@ -98,10 +106,11 @@ private:
     ShapedBody body_;
     BreathingTraits traits_;
     std::vector<Vec3> chest_, stomach_;
-    CappedRegion chest_region_;
+    TorsoRegions torso_;
     Adjacency adjacency_;
-    double rest_volume_ = 0, rest_chest_ = 0;
-    std::array<double, 4> jacobian_{};  // d(total, chest)/d(ac, as), litres per unit
+    double rest_volume_ = 0;
+    TorsoVolumes rest_torso_;
+    std::array<double, 6> jacobian_{};  // d(total, chest, stomach)/d(ac, as), litres per unit
 };
 
 // Draws per-subject traits (age 20-60, GLI lung volumes, breathing style, pose coupling).

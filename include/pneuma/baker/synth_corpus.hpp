@@ -10,6 +10,7 @@
 // worker count does not matter).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -41,6 +42,36 @@ struct SynthSummary {
 // leaves no partial corpus.
 Status write_synthetic_corpus(const RiggedBody& tmpl, const SynthOptions& options, const std::string& dir,
                               SynthSummary* summary = nullptr);
+
+// The ground truth of a synth corpus (DIR/ground_truth.json), for tests and evaluation only:
+// learn never reads it. Rebuild a subject's generator with
+//   Breather(tmpl, make_body(tmpl, subject.shape), subject.traits)
+// (the same template as the corpus): its chest_field() / stomach_field() are the true
+// breathing directions of that subject.
+struct SynthSubjectTruth {
+    std::string id;
+    ShapeParams shape;
+    BreathingTraits traits;
+    double rest_volume_l = 0;
+};
+struct SynthScanTruth {
+    std::string file, subject, trial;
+    double v_l = 0, s = 0;  // targets
+    double volume_change_l = 0, chest_change_l = 0, stomach_change_l = 0, chest_share = 0;  // achieved
+};
+struct SynthTrialTruth {
+    std::string subject, trial;
+    uint32_t scans = 0;
+    double s = 0;        // the trial's drawn type (its scans vary around it by 0.02 SD)
+    double s_fit = NAN;  // the type of the trial's least-squares line (see synth_corpus.cpp); NaN: none
+};
+struct SynthGroundTruth {
+    uint64_t seed = 0;
+    std::vector<SynthSubjectTruth> subjects;
+    std::vector<SynthScanTruth> scans;  // manifest order
+    std::vector<SynthTrialTruth> trials;
+};
+Status read_synth_ground_truth(const std::string& dir, SynthGroundTruth& out);
 
 // Binary little-endian PLY with float x, y, z and (optionally) uchar-count int faces.
 std::vector<uint8_t> encode_ply(const std::vector<Vec3>& positions, const std::vector<Triangle>* faces);

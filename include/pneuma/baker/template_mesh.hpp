@@ -3,6 +3,7 @@
 // a chest and a stomach region. Plain data; the learner, the model file and BreathSCAPE share it.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -40,11 +41,61 @@ void resolve_anchor(TemplateMesh& mesh);
 // [Santa and Kato 2013]), in litres. `positions`: vertex_count x 3 floats.
 double mesh_volume_l(const TemplateMesh& mesh, const float* positions);
 
-// Volume of one torso region, closed: the region's triangles plus, for every boundary loop
-// (neck, arm and leg openings, the chest/stomach split), a fan from the loop's centroid, in
-// litres. Each cap moves with its loop, so a rigid motion of the region (a breathing pose, a
-// posture change) leaves the volume unchanged, and the chest and stomach share the same cap
-// over their common boundary: their volumes add up to the closed torso's.
+// ---- The chest share: the project's one definition (paper sections 3.1 and 6.2) ----------
+//
+// The torso is split into a chest and a stomach region (per-triangle labels). Each region is
+// closed: its triangles plus, for every boundary loop (neck, arm and leg openings, the
+// chest/stomach split), a fan from the loop's centroid. Each cap moves with its loop, so a rigid
+// motion of a region (a breathing pose, a posture change) leaves its volume unchanged, and the
+// chest and stomach share the same cap over their common boundary: their volumes add up to the
+// closed torso's.
+//
+// The chest share of a change between two shapes (for example rest and maximum inhale) is
+//     s = dV_chest / (dV_chest + dV_stomach),
+// the paper's "ratio of chest volume change ... to total volume change of chest and stomach"
+// (section 6.2; segments of section 3.1). synth's ground truth (Breather), learn's trial types
+// and the bake's calibration and report all use TorsoRegions and chest_share, on every mesh
+// with torso labels, whatever its topology (docs/learn.md, docs/characters.md).
+struct TorsoVolumes {
+    double chest_l = 0, stomach_l = 0;  // litres
+    double torso_l() const { return chest_l + stomach_l; }
+};
+
+// dV_chest / (dV_chest + dV_stomach) from `from` to `to`; NaN when the torso's volume change
+// is zero (no share is defined there).
+double chest_share(const TorsoVolumes& from, const TorsoVolumes& to);
+
+// The two closed regions of one mesh, built once per topology, evaluated per shape.
+class TorsoRegions {
+public:
+    // triangles: triangle_count x 3; region: per triangle (PN_REGION_*). Vertices at exactly
+    // the same `rest` position are welded for the boundary search, so a mesh split along UV or
+    // normal seams (a glTF character) has the same boundary loops as its welded surface.
+    void init(const uint32_t* triangles, size_t triangle_count, const uint8_t* region, const float* rest, size_t vertex_count);
+    void init(const TemplateMesh& mesh) {
+        init(mesh.triangles.data(), mesh.triangle_count(), mesh.region.data(), mesh.vertices.data(), mesh.vertex_count());
+    }
+    // Volumes with these positions (vertex_count x 3, metres), litres.
+    TorsoVolumes volumes_l(const float* positions) const;
+    TorsoVolumes volumes_l(const double* positions) const;
+    // Boundary loops of region PN_REGION_CHEST or PN_REGION_STOMACH (for tests and reports).
+    size_t loop_count(uint8_t region) const;
+
+    struct Region {
+        std::vector<uint32_t> faces;                      // triangle indices
+        std::vector<std::array<uint32_t, 2>> boundary;    // directed boundary edges (a, b)
+        std::vector<uint32_t> loop_of_edge;               // per boundary edge
+        std::vector<std::vector<uint32_t>> loop_vertices; // per loop: distinct (welded) vertices
+    };
+
+private:
+    template <class T>
+    TorsoVolumes eval(const T* x) const;
+    std::vector<uint32_t> triangles_;
+    Region regions_[2];
+};
+
+// Volume of one closed torso region (see TorsoRegions), in litres.
 double region_volume_l(const TemplateMesh& mesh, const float* positions, uint8_t region);
 
 }  // namespace pneuma::baker
