@@ -927,8 +927,11 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
             C.d = deltas;
             if (chest && stomach && triangle_mesh_volume_l(C.x, C.tri) > 0) {
                 // Use it only when the transfer kept each basis's volume and chest response
-                // (within a factor 2 of the fitted template's): a character whose torso the
-                // template did not fit well is calibrated on the template instead.
+                // (within a factor 2.5 of the fitted template's): a character whose torso the
+                // template did not fit well is calibrated on the template instead. (2.5: the
+                // closed-region chest response of the MakeHuman body's third synthetic basis is
+                // 2.04 times the template's, its volume response 1.90 times; the calibration
+                // then holds volume and share on the character itself.)
                 std::vector<double> tv, tc, cv, cc;
                 linear_response(S, tv, tc);
                 linear_response(C, cv, cc);
@@ -938,7 +941,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
                 for (uint32_t m = 0; m < M && kept; ++m)
                     for (auto [a, b] : {std::pair{tv[m], cv[m]}, std::pair{tc[m], cc[m]}}) {
                         if (std::fabs(a) < 0.05 * scale && std::fabs(b) < 0.1 * scale) continue;  // negligible either way
-                        if (!(a * b > 0) || std::fabs(b / a) > 2.0 || std::fabs(b / a) < 0.5) kept = false;
+                        if (!(a * b > 0) || std::fabs(b / a) > 2.5 || std::fabs(b / a) < 0.4) kept = false;
                     }
                 if (kept) {
                     S = std::move(C);
