@@ -138,6 +138,25 @@ TEST_CASE("corpus: manifest, template and scans follow the documented format, gr
         if (g["trial"] == "full_exhale") CHECK(g["v_l"].get<double>() < -0.5);
         if (g["trial"] == "full_inhale") CHECK(g["v_l"].get<double>() > 1.5);
     }
+    // The same ground truth through read_synth_ground_truth, with one type per trial.
+    SynthGroundTruth truth;
+    REQUIRE(read_synth_ground_truth(dir, truth).ok());
+    REQUIRE(truth.scans.size() == sum.scans);
+    CHECK(truth.subjects.size() == 2);
+    CHECK(truth.trials.size() == 10);  // 2 subjects x 5 trials
+    CHECK(truth.subjects[1].traits.noise_mm == gt["subjects"][1]["traits"]["noise_mm"].get<double>());
+    for (const SynthTrialTruth& tr : truth.trials) {
+        double mean = 0;
+        for (const SynthScanTruth& sc : truth.scans)
+            if (sc.subject == tr.subject && sc.trial == tr.trial) mean += sc.s / tr.scans;
+        INFO(tr.subject << " " << tr.trial << ": s " << tr.s << ", mean of its scans " << mean << ", s_fit " << tr.s_fit);
+        CHECK(std::fabs(mean - tr.s) < 0.05);  // scans vary around the trial's type by 0.02 SD
+        CHECK(std::isfinite(tr.s_fit) == (tr.scans >= 2));
+    }
+    for (const SynthScanTruth& sc : truth.scans) CHECK(std::fabs(sc.chest_share - sc.s) < 0.02);
+    const Status missing = read_synth_ground_truth(dir + "/nope", truth);
+    CHECK(!missing.ok());
+    CHECK(missing.message().find("ground_truth.json") != std::string::npos);
     fs::remove_all(dir);
 }
 
