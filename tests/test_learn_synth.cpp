@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // The corpus of these tests: small enough to synthesize and learn in a few seconds.
-constexpr int kSubjects = 8, kScansPerTrial = 6, kExtremes = 2;
+constexpr int kSubjects = 8, kScansPerTrial = 8, kExtremes = 2;
 constexpr uint64_t kSeed = 11;
 
 struct SynthCorpus {
@@ -202,10 +202,10 @@ TEST_CASE("synth corpus: the first learned component lies within 10 degrees of t
     CHECK(first <= 10.0);
 }
 
-// Issue 4's target as stated. Not met on synth's corpus (measured about 50 degrees): the
+// Issue 4's target as stated. Not met on synth's corpus (measured 40-60 degrees): the
 // second learned component is not the chest/stomach contrast, whose variance (the spread of
 // s times v) is below that of the subject-to-subject differences of the breathing fields;
-// the stomach direction is about 20 degrees from the first eight components. docs/learn.md.
+// the stomach direction is 20-25 degrees from the first eight components. docs/learn.md.
 TEST_CASE("synth corpus: the first two learned components span the generator's chest and stomach directions (principal angles <= 10 deg)" *
           doctest::may_fail()) {
     const Learned& l = learned();
@@ -324,9 +324,9 @@ TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from 
     double rms = 0, rms_rest = 0;
     evaluate(model, rms, rms_rest);
     // Above the noise floor: synth gives each subject breathing fields of its own (body shape,
-    // pump/bucket and belly traits) and w(s, v) predicts the population's. The same measurement
-    // with the model learned from every subject, this one included, gives 1.78 mm (docs/learn.md):
-    // the gap to the floor is the model class, not a failure to generalize.
+    // pump/bucket and belly traits) and w(s, v) predicts the population's. A model learned with
+    // this subject included does about as well (docs/learn.md): the gap to the floor is the model
+    // class, not a failure to generalize.
     const double floor = st.traits.noise_mm * 1e-3;  // RMS length of synth's registration noise
     MESSAGE("held-out prediction RMS on the torso " << rms * 1e3 << " mm over " << test.size() << " scans; generator noise floor "
                                                    << floor * 1e3 << " mm; without breathing " << rms_rest * 1e3 << " mm");
