@@ -335,13 +335,21 @@ TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from 
 }
 
 TEST_CASE("synth corpus: the same corpus gives the same model bytes, whatever the thread count") {
-    const Learned& l = learned();
-    std::vector<uint8_t> a, b;
-    REQUIRE(write_model(l.model, a).ok());
-    LearnOptions one;
+    // The first four subjects (half the learning time of the whole corpus, twice over).
+    SynthCorpus& c = corpus();
+    std::vector<size_t> first;
+    for (size_t i = 0; i < c.truth.scans.size(); ++i)
+        if (c.subject_index[c.truth.scans[i].subject] < 4) first.push_back(i);
+    pneuma_test::SubsetSource source(*c.source, first);
+    LearnOptions two, one;
+    two.threads = 2;
     one.threads = 1;
-    LearnedModel m1;
-    REQUIRE(learn_model(*corpus().source, one, {}, m1).ok());
+    LearnedModel m2, m1;
+    REQUIRE(learn_model(source, two, {}, m2).ok());
+    REQUIRE(learn_model(source, one, {}, m1).ok());
+    std::vector<uint8_t> a, b;
+    REQUIRE(write_model(m2, a).ok());
     REQUIRE(write_model(m1, b).ok());
+    CHECK(a.size() > 1000000);
     CHECK(a == b);
 }
