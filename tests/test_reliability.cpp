@@ -221,7 +221,9 @@ void kill_test(const std::string& what, const fs::path& dir, const std::vector<s
     INFO(ref.out);
     REQUIRE(ref.exit.code == 0);
     const std::map<std::string, std::string> fresh = snapshot(dir);
-    for (const auto& [name, bytes] : fresh) {
+    for (const auto& entry : fresh) {
+        const std::string& name = entry.first;
+        const std::string& bytes = entry.second;
         CHECK_MESSAGE(incomplete_reason(name, bytes).empty(), name);
         CHECK_MESSAGE(!is_temporary(name), name);
     }
@@ -233,7 +235,9 @@ void kill_test(const std::string& what, const fs::path& dir, const std::vector<s
     auto restore_old = [&] {
         fs::remove_all(dir);
         fs::create_directories(dir);
-        for (const auto& [name, bytes] : old) {
+        for (const auto& entry : old) {
+            const std::string& name = entry.first;
+            const std::string& bytes = entry.second;
             fs::create_directories((dir / name).parent_path());
             put((dir / name).string(), bytes);
         }
@@ -267,7 +271,9 @@ void kill_test(const std::string& what, const fs::path& dir, const std::vector<s
         const std::map<std::string, std::string> now = snapshot(dir);
         CHECK(now.count("unrelated.txt"));
         bool all_old = true;
-        for (const auto& [name, bytes] : now) {
+        for (const auto& entry : now) {
+            const std::string& name = entry.first;
+            const std::string& bytes = entry.second;
             CAPTURE(name);
             if (is_temporary(name)) {
                 ++temps_left;
@@ -280,7 +286,7 @@ void kill_test(const std::string& what, const fs::path& dir, const std::vector<s
             if (std::find(exact.begin(), exact.end(), name) != exact.end()) CHECK(bytes == fresh.at(name));
             CHECK(fresh.count(name));  // no file the complete run does not write
         }
-        for (const auto& [name, bytes] : old) CHECK_MESSAGE(now.count(name), (name + " vanished"));  // old or new, never none
+        for (const auto& entry : old) CHECK_MESSAGE(now.count(entry.first), (entry.first + " vanished"));  // old or new, never none
         (all_old ? left_old : left_new)++;
     }
     MESSAGE(what << ": " << kills + write_kills << " runs, " << killed << " killed (" << caught_writing
