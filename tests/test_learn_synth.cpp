@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <thread>
 #include <unistd.h>
 
 #include "corpus_fixture.hpp"
@@ -141,7 +142,8 @@ namespace {
 // or pure stomach (s = 0) breathing, with the generator's breathing pose and without its drift
 // and noise, minus S of the subject's rest body. Also the largest principal angle against the
 // single subject furthest from the learned span.
-Eigen::MatrixXd generator_directions(const LearnedModel& model, const Eigen::MatrixXd& learnt, double* worst_subject) {
+Eigen::MatrixXd generator_directions(const LearnedModel& model, const Eigen::MatrixXd& learnt, double* worst_subject, bool pose = true,
+                                     Eigen::MatrixXd* per_subject = nullptr) {
     SynthCorpus& c = corpus();
     const RiggedBody& tmpl = default_template();
     const TemplateMesh& mesh = c.source->mesh();
@@ -150,6 +152,8 @@ Eigen::MatrixXd generator_directions(const LearnedModel& model, const Eigen::Mat
     const size_t R = mesh.triangle_count() * 9;
     Eigen::MatrixXd mean_truth = Eigen::MatrixXd::Zero(R, 2);
     *worst_subject = 0;
+    if (per_subject) per_subject->resize(R, 2 * c.truth.subjects.size());
+    size_t j = 0;
     for (const SynthSubjectTruth& st : c.truth.subjects) {
         const ShapedBody body = make_body(tmpl, st.shape);
         const Breather br(tmpl, body, st.traits);
@@ -162,6 +166,7 @@ Eigen::MatrixXd generator_directions(const LearnedModel& model, const Eigen::Mat
             t.v_l = 1.0;
             t.s = k ? 0.0 : 1.0;
             t.seed = 0;
+            t.pose = pose;
             const BreathScan b = br.breathe(t);
             const std::vector<float> x = to_floats(b.positions);
             ScanFit moved;
@@ -169,6 +174,7 @@ Eigen::MatrixXd generator_directions(const LearnedModel& model, const Eigen::Mat
             for (size_t r = 0; r < R; ++r) truth(r, k) = moved.shape[r] - rest.shape[r];
         }
         mean_truth += truth / double(c.truth.subjects.size());
+        if (per_subject) per_subject->middleCols(2 * j++, 2) = truth;
         *worst_subject = std::max(*worst_subject, principal_angle_deg(truth, learnt));
     }
     return mean_truth;
@@ -213,6 +219,15 @@ TEST_CASE("synth corpus: the first two learned components span the generator's c
     double worst = 0;
     const Eigen::MatrixXd truth = generator_directions(l.model, G, &worst);
     const double angle = principal_angle_deg(truth, G);
+    // Where the stomach direction lies: its squared cosines with components 1-4.
+    const Eigen::MatrixXd G4 = first_components(l.model, 4);
+    std::string cs;
+    for (uint32_t m = 0; m < 4; ++m) {
+        const double cth = G4.col(m).dot(truth.col(1)) / (G4.col(m).norm() * truth.col(1).norm());
+        cs += " " + std::to_string(cth * cth);
+    }
+    MESSAGE("stomach direction: squared cosines with components 1-4:" << cs << "; angle to components 1-3 "
+            << principal_angle_deg(truth.col(1), G4.leftCols(3)) << " deg");
     MESSAGE("largest principal angle vs the corpus-mean chest and stomach directions: " << angle << " deg (worst single subject " << worst
                                                                                        << " deg)");
     CHECK(angle <= 10.0);
@@ -249,7 +264,7 @@ TEST_CASE("synth corpus: recovered trial types match synth's ground truth within
     CHECK(err <= 0.05);
 }
 
-TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from (s, v) within 2x the generator's noise floor") {
+TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from (s, v) within 1.2x the population oracle (the floor of any (s, v) model)") {
     SynthCorpus& c = corpus();
     const std::string held = c.truth.subjects.back().id;
     std::vector<size_t> train, test;
@@ -323,14 +338,81 @@ TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from 
     };
     double rms = 0, rms_rest = 0;
     evaluate(model, rms, rms_rest);
-    // Above the noise floor: synth gives each subject breathing fields of its own (body shape,
-    // pump/bucket and belly traits) and w(s, v) predicts the population's. A model learned with
-    // this subject included does about as well (docs/learn.md): the gap to the floor is the model
-    // class, not a failure to generalize.
-    const double floor = st.traits.noise_mm * 1e-3;  // RMS length of synth's registration noise
-    MESSAGE("held-out prediction RMS on the torso " << rms * 1e3 << " mm over " << test.size() << " scans; generator noise floor "
-                                                   << floor * 1e3 << " mm; without breathing " << rms_rest * 1e3 << " mm");
-    CHECK(rms < 2.0 * floor);
+    // Oracles with the ground truth: the same intrinsic shape D and the scan's own part
+    // rotations, plus the generator's breathing change at the scan's drawn (s, v) without drift
+    // or noise, S(breathe(s, v)) - S(rest): averaged over the training subjects (the population
+    // oracle, the best any (s, v) model of the population can do) or the held-out subject's own
+    // (its floor: registration noise and pose drift only). Each is centred on the mean over the
+    // held-out scans, as D is.
+    auto oracle = [&](const std::vector<const SynthSubjectTruth*>& subjects) {
+        const size_t R = F * 9;
+        // dS[k]: the mean over `subjects` of the change at scan k's (s, v). Two threads, each
+        // summing its own subjects; the sums are added in a fixed order.
+        auto accumulate = [&](size_t from, size_t to, std::vector<std::vector<double>>& dS) {
+            dS.assign(test.size(), std::vector<double>(R, 0.0));
+            for (size_t j = from; j < to; ++j) {
+                const ShapedBody body = make_body(default_template(), subjects[j]->shape);
+                const Breather br(default_template(), body, subjects[j]->traits);
+                ScanFit rest;
+                const std::vector<float> x0 = to_floats(body.positions);
+                fitter.fit(x0.data(), rest);
+                for (size_t k = 0; k < test.size(); ++k) {
+                    BreathTarget t;
+                    t.v_l = c.truth.scans[test[k]].v_l;
+                    t.s = c.truth.scans[test[k]].s;
+                    t.seed = 0;
+                    const std::vector<float> x = to_floats(br.breathe(t).positions);
+                    ScanFit moved;
+                    fitter.fit(x.data(), moved);
+                    for (size_t r = 0; r < R; ++r) dS[k][r] += (double(moved.shape[r]) - rest.shape[r]) / double(subjects.size());
+                }
+            }
+        };
+        std::vector<std::vector<double>> dS, dS2;
+        const size_t half = subjects.size() / 2;
+        std::thread worker(accumulate, half, subjects.size(), std::ref(dS2));
+        accumulate(0, half, dS);
+        worker.join();
+        std::vector<double> mean_dS(R, 0.0);
+        for (size_t k = 0; k < test.size(); ++k)
+            for (size_t r = 0; r < R; ++r) {
+                dS[k][r] += dS2[k][r];
+                mean_dS[r] += dS[k][r] / double(test.size());
+            }
+        PoissonSolver poisson;
+        REQUIRE(poisson.init(mesh).ok());
+        double ss = 0;
+        for (size_t k = 0; k < test.size(); ++k) {
+            ScanFit pred;
+            pred.pose = poses[k];
+            pred.shape.resize(R);
+            for (size_t r = 0; r < R; ++r) pred.shape[r] = float(D[r] + dS[k][r] - mean_dS[r]);
+            const std::vector<double> g = posed_gradients(mesh, pred);
+            std::vector<double> x(V * 3);
+            poisson.solve(g.data(), x.data());
+            const double e = torso_rms(x, scans[k]);
+            ss += e * e;
+        }
+        return std::sqrt(ss / test.size());
+    };
+    std::vector<const SynthSubjectTruth*> population;
+    for (const SynthSubjectTruth& sj : c.truth.subjects)
+        if (sj.id != held) population.push_back(&sj);
+    const double rms_population = oracle(population), rms_own = oracle({&st});
+    MESSAGE("oracles on the same scans: population-mean generator fields at (s, v) " << rms_population * 1e3
+            << " mm; the subject's own generator fields " << rms_own * 1e3 << " mm; learned / population oracle "
+            << rms / rms_population);
+    // The floor of any population (s, v) model is the population oracle above: registration
+    // noise and pose drift (the subject's own generator fields leave those alone) plus the
+    // breathing synth draws for each subject (its fields follow its body, pump/bucket and belly
+    // traits, breathing pose), which no (s, v) model of the population can know. 1 mm is the
+    // registration noise alone, kept as a stated bound.
+    const double noise = st.traits.noise_mm * 1e-3;  // RMS length of synth's registration noise
+    MESSAGE("held-out prediction RMS on the torso " << rms * 1e3 << " mm over " << test.size() << " scans; registration noise "
+                                                   << noise * 1e3 << " mm; without breathing " << rms_rest * 1e3 << " mm");
+    CHECK(rms_own < rms_population);
+    CHECK(rms <= 1.2 * rms_population);
+    CHECK(rms < 2.0 * noise);
     CHECK(rms < 0.5 * rms_rest);
 }
 
@@ -352,4 +434,117 @@ TEST_CASE("synth corpus: the same corpus gives the same model bytes, whatever th
     REQUIRE(write_model(m1, b).ok());
     CHECK(a.size() > 1000000);
     CHECK(a == b);
+}
+
+namespace {
+// The largest principal angle between the corpus-mean generator plane and the top two
+// principal components of residuals X (columns = scans, already centred per subject).
+double top2_angle(const Eigen::MatrixXf& X, const Eigen::MatrixXd& plane, std::string& shares) {
+    const Eigen::MatrixXd Gm = (X.transpose() * X).cast<double>();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Gm);
+    const Eigen::Index n = Gm.rows();
+    const double total = es.eigenvalues().sum();
+    Eigen::MatrixXd U(X.rows(), 2);
+    shares.clear();
+    for (int k = 0; k < 4; ++k) shares += " " + std::to_string(es.eigenvalues()[n - 1 - k] / total);
+    for (int k = 0; k < 2; ++k) U.col(k) = X.cast<double>() * es.eigenvectors().col(n - 1 - k);
+    return principal_angle_deg(plane, U);
+}
+}  // namespace
+
+// Diagnostic (not run by CTest; run it with --no-skip): PCA of the corpus's breathing
+// residuals regenerated from the ground truth without drift and registration noise, to tell
+// the causes of the two-component angle apart: the generator's breathing itself (subject
+// fields and breathing pose, exact), the same without the breathing pose, and the subjects'
+// own per-litre directions linearly (v (s C_j + (1 - s) St_j)).
+TEST_CASE("synth corpus diagnostic: PCA of noise-free regenerated residuals vs the generator's plane" * doctest::skip()) {
+    const Learned& l = learned();
+    SynthCorpus& c = corpus();
+    const TemplateMesh& mesh = c.source->mesh();
+    ShapeFitter fitter;
+    REQUIRE(fitter.init(mesh, l.model.beta).ok());
+    const Eigen::MatrixXd G = first_components(l.model, 2);
+    double w = 0;
+    Eigen::MatrixXd each_pose, each_np;
+    const Eigen::MatrixXd plane = generator_directions(l.model, G, &w, true, &each_pose);
+    const Eigen::MatrixXd plane_np = generator_directions(l.model, G, &w, false, &each_np);
+    const size_t R = mesh.triangle_count() * 9, N = c.truth.scans.size();
+    Eigen::MatrixXf Xp(R, N), Xn(R, N), Xl(R, N);
+    for (size_t j = 0; j < c.truth.subjects.size(); ++j) {
+        const SynthSubjectTruth& st = c.truth.subjects[j];
+        const ShapedBody body = make_body(default_template(), st.shape);
+        const Breather br(default_template(), body, st.traits);
+        ScanFit rest;
+        const std::vector<float> x0 = to_floats(body.positions);
+        fitter.fit(x0.data(), rest);
+        std::vector<size_t> mine;
+        for (size_t i = 0; i < N; ++i)
+            if (c.truth.scans[i].subject == st.id) mine.push_back(i);
+        for (size_t i : mine) {
+            const SynthScanTruth& sc = c.truth.scans[i];
+            for (int pose = 0; pose < 2; ++pose) {
+                BreathTarget t;
+                t.v_l = sc.v_l;
+                t.s = sc.s;
+                t.seed = 0;
+                t.pose = pose == 1;
+                const std::vector<float> x = to_floats(br.breathe(t).positions);
+                ScanFit moved;
+                fitter.fit(x.data(), moved);
+                for (size_t r = 0; r < R; ++r) (pose ? Xp : Xn)(r, i) = moved.shape[r] - rest.shape[r];
+            }
+            for (size_t r = 0; r < R; ++r)
+                Xl(r, i) = float(sc.v_l * (sc.s * each_pose(r, 2 * j) + (1 - sc.s) * each_pose(r, 2 * j + 1)));
+        }
+        for (Eigen::MatrixXf* X : {&Xp, &Xn, &Xl}) {
+            Eigen::VectorXf mean = Eigen::VectorXf::Zero(R);
+            for (size_t i : mine) mean += X->col(i) / float(mine.size());
+            for (size_t i : mine) X->col(i) -= mean;
+        }
+    }
+    {
+        // Diagnostics: the same without the breathing pose, and how far the subjects' own
+        // directions spread (singular values of the 2 x subjects unit directions).
+        const Eigen::MatrixXd G8 = first_components(l.model, 8);
+        Eigen::MatrixXd each = each_np;
+        const Eigen::MatrixXd& no_pose = plane_np;
+        const Eigen::MatrixXd& truth = plane;
+        for (Eigen::Index k = 0; k < each.cols(); ++k) each.col(k).normalize();
+        const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(each).singularValues();
+        std::string spread;
+        for (Eigen::Index k = 0; k < std::min<Eigen::Index>(6, sv.size()); ++k) spread += " " + std::to_string(sv[k] * sv[k] / each.cols());
+        MESSAGE("without the breathing pose: " << principal_angle_deg(no_pose, G) << " deg (chest " << principal_angle_deg(no_pose.col(0), G)
+                << ", stomach " << principal_angle_deg(no_pose.col(1), G) << "; vs 1-8 " << principal_angle_deg(no_pose, G8)
+                << "); with vs without pose: chest " << principal_angle_deg(truth.col(0), no_pose.col(0)) << ", stomach "
+                << principal_angle_deg(truth.col(1), no_pose.col(1)) << " deg; per-subject unit directions, energy share of the top singular values:"
+                << spread << "; span(1-2) of them vs the corpus-mean plane " << [&] {
+                       const Eigen::MatrixXd U = Eigen::JacobiSVD<Eigen::MatrixXd>(each, Eigen::ComputeThinU).matrixU().leftCols(2);
+                       return principal_angle_deg(U, no_pose);
+                   }() << " deg");
+    }
+    {
+        const Eigen::MatrixXd G8 = first_components(l.model, 8);
+        const Eigen::MatrixXd& truth = plane;
+        const Eigen::MatrixXd& np = plane_np;
+        const Eigen::MatrixXd T[2] = {truth, np};
+        for (uint32_t m = 0; m < 8; ++m) {
+            std::string cs;
+            for (int a = 0; a < 2; ++a)
+                for (int k = 0; k < 2; ++k) {
+                    const double cth = G8.col(m).dot(T[a].col(k)) / (G8.col(m).norm() * T[a].col(k).norm());
+                    cs += " " + std::to_string(cth * cth);
+                }
+            MESSAGE("comp " << m + 1 << " var " << l.model.components[m].variance_explained << " volcorr " << l.model.components[m].volume_correlation
+                            << " cos2 chest,stomach (pose) chest,stomach (no pose):" << cs);
+        }
+        const double cth = truth.col(0).dot(truth.col(1)) / (truth.col(0).norm() * truth.col(1).norm());
+        MESSAGE("chest vs stomach cos " << cth << " norms " << truth.col(0).norm() << " " << truth.col(1).norm());
+    }
+    std::string sh;
+    double a = top2_angle(Xp, plane, sh);
+    MESSAGE("noise-free generator residuals (with breathing pose): top-2 PCA vs plane " << a << " deg; eigenvalue shares" << sh);
+    a = top2_angle(Xn, plane_np, sh);
+    MESSAGE("noise-free, without breathing pose: " << a << " deg vs the no-pose plane; shares" << sh);
+    a = top2_angle(Xl, plane, sh);
+    MESSAGE("subject-linear v (s C_j + (1-s) St_j): " << a << " deg; shares" << sh);
 }
