@@ -469,7 +469,7 @@ TEST_CASE("synth corpus diagnostic: PCA of noise-free regenerated residuals vs t
     const Eigen::MatrixXd plane = generator_directions(l.model, G, &w, true, &each_pose);
     const Eigen::MatrixXd plane_np = generator_directions(l.model, G, &w, false, &each_np);
     const size_t R = mesh.triangle_count() * 9, N = c.truth.scans.size();
-    Eigen::MatrixXf Xp(R, N), Xn(R, N), Xl(R, N);
+    Eigen::MatrixXf Xp(R, N), Xn(R, N), Xl(R, N), Xt = Eigen::MatrixXf::Zero(R, N);
     for (size_t j = 0; j < c.truth.subjects.size(); ++j) {
         const SynthSubjectTruth& st = c.truth.subjects[j];
         const ShapedBody body = make_body(default_template(), st.shape);
@@ -501,6 +501,13 @@ TEST_CASE("synth corpus diagnostic: PCA of noise-free regenerated residuals vs t
             for (size_t i : mine) mean += X->col(i) / float(mine.size());
             for (size_t i : mine) X->col(i) -= mean;
         }
+        // The same without the held maximum inhales and exhales (tidal trials only).
+        std::vector<size_t> tidal;
+        for (size_t i : mine)
+            if (c.truth.scans[i].trial.rfind("full_", 0) != 0) tidal.push_back(i);
+        Eigen::VectorXf mean = Eigen::VectorXf::Zero(R);
+        for (size_t i : tidal) mean += Xl.col(i) / float(tidal.size());  // Xl is centred on all scans; recentre
+        for (size_t i : tidal) Xt.col(i) = Xl.col(i) - mean;
     }
     {
         // Diagnostics: the same without the breathing pose, and how far the subjects' own
@@ -541,10 +548,20 @@ TEST_CASE("synth corpus diagnostic: PCA of noise-free regenerated residuals vs t
         MESSAGE("chest vs stomach cos " << cth << " norms " << truth.col(0).norm() << " " << truth.col(1).norm());
     }
     std::string sh;
+    {
+        const Eigen::MatrixXd Gm = (Xp.transpose() * Xp).cast<double>();
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Gm);
+        const Eigen::Index n = Gm.rows();
+        Eigen::MatrixXd U(R, 2);
+        for (int k = 0; k < 2; ++k) U.col(k) = Xp.cast<double>() * es.eigenvectors().col(n - 1 - k);
+        MESSAGE("learned components 1-2 vs the noise-free generator residuals' top-2 PCA: " << principal_angle_deg(U, G) << " deg");
+    }
     double a = top2_angle(Xp, plane, sh);
     MESSAGE("noise-free generator residuals (with breathing pose): top-2 PCA vs plane " << a << " deg; eigenvalue shares" << sh);
     a = top2_angle(Xn, plane_np, sh);
     MESSAGE("noise-free, without breathing pose: " << a << " deg vs the no-pose plane; shares" << sh);
     a = top2_angle(Xl, plane, sh);
     MESSAGE("subject-linear v (s C_j + (1-s) St_j): " << a << " deg; shares" << sh);
+    a = top2_angle(Xt, plane, sh);
+    MESSAGE("subject-linear, tidal trials only (no full inhales / exhales): " << a << " deg; shares" << sh);
 }
