@@ -208,10 +208,11 @@ TEST_CASE("synth corpus: the first learned component lies within 10 degrees of t
     CHECK(first <= 10.0);
 }
 
-// Issue 4's target as stated. Not met on synth's corpus (measured 40-60 degrees): the
-// second learned component is not the chest/stomach contrast, whose variance (the spread of
-// s times v) is below that of the subject-to-subject differences of the breathing fields;
-// the stomach direction is 20-25 degrees from the first eight components. docs/learn.md.
+// Issue 4's target as stated. Not met on synth's corpus (42 degrees): the held full inhales
+// and exhales (up to 3 L) scale the subjects' small differences of the deep-breath direction
+// above the chest/stomach contrast, so components 2 and 3 share the stomach direction. The
+// noise-free regenerated residuals give 37 degrees, and 3 without the extremes (the skipped
+// diagnostic case below; docs/learn.md has the table).
 TEST_CASE("synth corpus: the first two learned components span the generator's chest and stomach directions (principal angles <= 10 deg)" *
           doctest::may_fail()) {
     const Learned& l = learned();
