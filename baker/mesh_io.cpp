@@ -2,6 +2,7 @@
 #include "pneuma/baker/mesh_io.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -11,6 +12,13 @@
 
 namespace pneuma::baker {
 namespace {
+
+// A value read from a file, for an error message: %g, so 4e84 or nan print short and no cast is needed.
+std::string number_text(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
 
 enum class Type { i8, u8, i16, u16, i32, u32, f32, f64, bad };
 Type parse_type(const std::string& s) {
@@ -177,14 +185,19 @@ Status read_ply(const std::string& path, PlyMesh& out) {
                 if (p.list) {
                     double cnt;
                     if (!value(p.count_type, cnt)) return Status::error(path + ": truncated in element '" + e.name + "' " + std::to_string(i));
-                    if (cnt < 0 || cnt > 64) return Status::error(path + ": face " + std::to_string(i) + " has " + std::to_string((long)cnt) + " indices");
+                    // NaN, fractions and huge ASCII values fail here, before any cast (found by fuzz_ply).
+                    if (!(cnt >= 0 && cnt <= 64) || cnt != std::floor(cnt))
+                        return Status::error(path + ": element '" + e.name + "' " + std::to_string(i) + " has a list count of " + number_text(cnt) +
+                                             " (a whole number 0..64 is expected)");
                     if (is_face && p.name.find("vertex_ind") == 0 && cnt != 3)
                         return Status::error(path + ": face " + std::to_string(i) + " has " + std::to_string((int)cnt) + " vertices; only triangles are supported");
                     for (int q = 0; q < (int)cnt; ++q) {
                         double idx;
                         if (!value(p.type, idx)) return Status::error(path + ": truncated in face " + std::to_string(i));
                         if (is_face && p.name.find("vertex_ind") == 0) {
-                            if (idx < 0 || idx >= 4294967295.0) return Status::error(path + ": face " + std::to_string(i) + " has a negative or huge index");
+                            if (!(idx >= 0 && idx < 4294967295.0) || idx != std::floor(idx))
+                                return Status::error(path + ": face " + std::to_string(i) + " has the vertex index " + number_text(idx) +
+                                                     " (a whole number 0..2^32-2 is expected)");
                             out.triangles.push_back((uint32_t)idx);
                         }
                     }

@@ -177,3 +177,19 @@ TEST_CASE("PLY: an empty element without properties is accepted (found by fuzz_p
     REQUIRE_MESSAGE(s, s.message());
     CHECK(m.triangles.size() == 12);
 }
+
+TEST_CASE("PLY: a huge, fractional or NaN list count or index is refused, never cast (found by fuzz_ply in CI)") {
+    // The fuzzer's input: an ASCII face whose count is 4.4e84; the error message cast it to long.
+    TempDir d;
+    PlyMesh m;
+    const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                             "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+    for (const char* face : {"44444444444444444444444444444444444444444444444444444444444444444444444444444444444440 0 1 2\n",
+                             "2.5 0 1 2\n", "nan 0 1 2\n", "-1 0 1 2\n", "3 0 1 1e40\n", "3 0 1 nan\n", "3 0 1 1.5\n"}) {
+        const Status s = read_ply(d.write("bad.ply", head + face), m);
+        CHECK_FALSE(s);
+        CHECK_MESSAGE(s.message().find("bad.ply") != std::string::npos, s.message());
+    }
+    REQUIRE(read_ply(d.write("ok.ply", head + "3 0 1 2\n"), m));
+    CHECK(m.triangles.size() == 3);
+}
