@@ -100,7 +100,7 @@ def write_belts_csv(path):
             f.write(f"{t:.2f},{2.0 + 0.8 * math.sin(ph):.4f},{1.5 + 0.4 * math.sin(ph - 0.2):.4f}\n")
 
 
-def run_heavy(exe, src, work, commands):
+def run_heavy(exe, work, commands):
     """Runs the synth / render / learn / demo commands of the docs, each in its own folder."""
     def tool(args, cwd, timeout=900):
         return subprocess.run([exe] + args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
@@ -161,7 +161,7 @@ def main():
                 synopsis = "[" in cmd or any("|" in w for w in words)
                 if len(words) >= 2 and words[1] in HEAVY and not synopsis:
                     commands.append((f"{os.path.relpath(doc, src)}:{line}", words))
-        return run_heavy(exe, src, work, commands)
+        return run_heavy(exe, work, commands)
 
     def tool(args, check=True):
         r = subprocess.run([exe] + args, cwd=work, capture_output=True, text=True, timeout=120)

@@ -515,6 +515,15 @@ TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
 
 namespace {
 
+// Where the glTF tests write their files: PNEUMA_GLTF_OUT when set (the validator script collects
+// the files there), else a folder under the system temp directory; created if missing.
+fs::path gltf_out_dir() {
+    const char* env = std::getenv("PNEUMA_GLTF_OUT");
+    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path() / "pneuma_bake_test_gltf";
+    fs::create_directories(dir);
+    return dir;
+}
+
 // A GLB's JSON chunk and BIN chunk.
 struct Glb {
     nlohmann::json json;
@@ -545,9 +554,7 @@ std::vector<float> accessor_floats(const Glb& g, int a) {
 
 TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
     const BreathingModelView m = make_synthetic_model();
-    const char* env = std::getenv("PNEUMA_GLTF_OUT");  // the validator script collects the files here
-    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path() / "pneuma_bake_test_gltf";
-    fs::create_directories(dir);
+    const fs::path dir = gltf_out_dir();
     const std::string obj = (dir / "template.obj").string();
     REQUIRE(write_file_atomic(obj, obj_text(m.vertices, m.triangles, 1.0, false)));
     std::vector<BreathSample> clip;
@@ -704,9 +711,7 @@ std::string base64(const std::vector<uint8_t>& b) {
 
 TEST_CASE("bake: glTF output carries the character's materials, textures, samplers, images and texcoords") {
     const BreathingModelView m = make_synthetic_model();
-    const char* env = std::getenv("PNEUMA_GLTF_OUT");  // the validator script collects the files here
-    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path() / "pneuma_bake_test_gltf";
-    fs::create_directories(dir);
+    const fs::path dir = gltf_out_dir();
     // A textured .gltf character: one image as a data URI, one in a bufferView, two textures, a sampler.
     const size_t V = m.vertices.size() / 3;
     std::vector<float> uv(V * 2);

@@ -14,29 +14,13 @@
 #include "pneuma/baker/corpus.hpp"
 #include "pneuma/baker/mesh_import.hpp"
 #include "pneuma/baker/mesh_io.hpp"
+#include "temp_dir.hpp"
 
 using namespace pneuma::baker;
 namespace fs = std::filesystem;
+using pneuma_test::TempDir;
 
 namespace {
-
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        std::string t = (fs::temp_directory_path() / "pneuma-limits-XXXXXX").string();
-        REQUIRE(::mkdtemp(t.data()));
-        path = t;
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-    std::string write(const std::string& name, const std::string& bytes) const {
-        const std::string p = (path / name).string();
-        std::ofstream(p, std::ios::binary) << bytes;
-        return p;
-    }
-};
 
 const char kTetraBody[] = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
 const char kHeaderTail[] =

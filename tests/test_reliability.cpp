@@ -40,11 +40,13 @@
 #include "pneuma/baker/mesh_io.hpp"
 #include "pneuma/baker/model_file.hpp"
 #include "pneuma/pneuma.h"
+#include "temp_dir.hpp"
 
 extern char** environ;
 
 using namespace pneuma::baker;
 namespace fs = std::filesystem;
+using pneuma_test::TempDir;
 
 namespace {
 
@@ -61,20 +63,6 @@ constexpr bool kCheckRss = true;
 #else
 constexpr bool kCheckRss = true;
 #endif
-
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        std::string t = (fs::temp_directory_path() / "pneuma-rel-XXXXXX").string();
-        REQUIRE(::mkdtemp(t.data()));
-        path = t;
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-    std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
 
 std::string slurp(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
