@@ -207,13 +207,21 @@ TEST_CASE("bake: semantics on the template and on a shape-space body (exact path
     }
 }
 
-TEST_CASE("bake: transfer onto another topology (cm, Z up, A-pose, with a shirt), through OBJ import") {
-    const BreathingModelView m = make_synthetic_model();
+namespace {
+// The other-topology character of the transfer and limb-fit tests: 36 segments, torso 8% wider,
+// arms 40 degrees down (A-pose) where the template has a T-pose.
+SyntheticModelOptions a_pose_character_options() {
     SyntheticModelOptions so;
     so.segments = 36;
     so.torso_scale_x = 1.08f;
     so.arm_down_deg = 40.f;
-    const BreathingModelView body = make_synthetic_model(so);
+    return so;
+}
+}  // namespace
+
+TEST_CASE("bake: transfer onto another topology (cm, Z up, A-pose, with a shirt), through OBJ import") {
+    const BreathingModelView m = make_synthetic_model();
+    const BreathingModelView body = make_synthetic_model(a_pose_character_options());
     std::vector<float> sx;
     std::vector<uint32_t> st, ssrc;
     make_shirt(body, sx, st, ssrc);
@@ -314,11 +322,7 @@ double point_triangle_distance(const float* p, const float* a, const float* b, c
 TEST_CASE("bake: non-rigid limb fit: the fitted template's arms and legs lie on an A-pose character's") {
     // Template: T-pose arms. Character: other topology, arms 40 degrees down, wider torso.
     const BreathingModelView m = make_synthetic_model();
-    SyntheticModelOptions so;
-    so.segments = 36;
-    so.torso_scale_x = 1.08f;
-    so.arm_down_deg = 40.f;
-    const BreathingModelView body = make_synthetic_model(so);
+    const BreathingModelView body = make_synthetic_model(a_pose_character_options());
     const Character c = character_from_vertices("a-pose", body.vertices, body.triangles);
     const std::vector<uint8_t> tcls = vertex_classes(m);
     auto limb_distances = [&](const BakeResult& r, BodyClass which) {
