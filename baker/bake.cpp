@@ -281,6 +281,7 @@ void torso_ref(const Surface& s, TorsoRef& t) {
 
 struct Measure {
     double dv = 0, chest = 0, torso = 0;  // litres: mesh, chest region, chest + stomach regions
+    double share = 0;                     // chest_share(rest, now): chest / torso, NaN when torso = 0
 };
 
 Measure measure_positions(const std::vector<float>& x, const Surface& s, const TorsoRef& t) {
@@ -289,6 +290,7 @@ Measure measure_positions(const std::vector<float>& x, const Surface& s, const T
     const TorsoVolumes now = t.regions.volumes_l(x.data());
     r.chest = now.chest_l - t.rest.chest_l;
     r.torso = now.torso_l() - t.rest.torso_l();
+    r.share = chest_share(t.rest, now);
     return r;
 }
 
@@ -1266,7 +1268,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch0, con
             }
             rep.max_volume_error = std::max(rep.max_volume_error, std::fabs(r.dv - v) / std::max(std::fabs((double)v), 0.5));
             if (std::fabs(v) >= 0.5f && std::fabs(r.torso) > 1e-9)
-                rep.max_chest_share_error = std::max(rep.max_chest_share_error, std::fabs(r.chest / r.torso - s));
+                rep.max_chest_share_error = std::max(rep.max_chest_share_error, std::fabs(r.share - s));
             for (uint32_t i = 0; i < N; ++i) {
                 const BodyClass c = (BodyClass)cls[i];
                 const double d = std::sqrt((double)pos[i * 3] * pos[i * 3] + (double)pos[i * 3 + 1] * pos[i * 3 + 1] + (double)pos[i * 3 + 2] * pos[i * 3 + 2]);
