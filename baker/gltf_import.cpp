@@ -374,8 +374,14 @@ struct Reader {
             return Status::error(at + ".type: expected " + std::to_string(comps) + " components");
         const int cs = component_size(a.componentType);
         if (!cs) return Status::error(at + ".componentType: " + std::to_string(a.componentType) + " is not valid");
-        if (integer && (a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT || a.normalized))
-            return Status::error(at + ".componentType: expected an unsigned integer type");
+        // Indices and joint indices are unsigned (glTF 2.0 3.7.2.1, 3.7.3.3): a signed type would
+        // give negative indices.
+        if (integer && ((a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+                         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+                         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) ||
+                        a.normalized))
+            return Status::error(at + ".componentType: " + std::to_string(a.componentType) +
+                                 " is not an unsigned integer type (5121, 5123 or 5125)");
         if (a.count == 0) return Status::error(at + ".count: 0");
         if (a.count > max_count)
             return Status::error(at + ".count: " + itos(a.count) + " is above the limit of " + itos(max_count));
@@ -549,6 +555,13 @@ Status import_gltf(std::span<const uint8_t> bytes, const std::string& name, cons
         } else if (!n.matrix.empty()) {
             return Status::error(name + ": nodes[" + itos(i) + "].matrix: needs 16 numbers");
         }
+        // glTF 2.0 5.25: translation and scale are 3 numbers, rotation 4; absent means identity.
+        if (!n.translation.empty() && n.translation.size() != 3)
+            return Status::error(name + ": nodes[" + itos(i) + "].translation: needs 3 numbers, has " + itos(n.translation.size()));
+        if (!n.rotation.empty() && n.rotation.size() != 4)
+            return Status::error(name + ": nodes[" + itos(i) + "].rotation: needs 4 numbers, has " + itos(n.rotation.size()));
+        if (!n.scale.empty() && n.scale.size() != 3)
+            return Status::error(name + ": nodes[" + itos(i) + "].scale: needs 3 numbers, has " + itos(n.scale.size()));
         if (n.translation.size() == 3) std::copy(n.translation.begin(), n.translation.end(), c.translation.begin());
         if (n.rotation.size() == 4) std::copy(n.rotation.begin(), n.rotation.end(), c.rotation.begin());
         if (n.scale.size() == 3) std::copy(n.scale.begin(), n.scale.end(), c.scale.begin());

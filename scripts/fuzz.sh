@@ -73,7 +73,15 @@ failed=0
 for name in "${HARNESSES[@]}"; do
   echo "== $name: exit $(cat "build-fuzz/logs/$name.rc"), corpus_inputs: $(ls "build-fuzz/corpus/$name" | wc -l)"
   grep -E "stat::number_of_executed_units|stat::peak_rss_mb|ERROR|SUMMARY|Done" "build-fuzz/logs/$name.log" || true
-  [ "$(cat "build-fuzz/logs/$name.rc")" = 0 ] || failed=1
+  if [ "$(cat "build-fuzz/logs/$name.rc")" != 0 ]; then
+    failed=1
+    # The report with its stack, so a CI log alone says where the bug is.
+    echo "-- $name: the first report"
+    grep -m1 -A40 -E "ERROR: |runtime error:|deadly signal" "build-fuzz/logs/$name.log" | grep -E "ERROR|runtime error|deadly|^ *#[0-9]+ |SUMMARY|READ|WRITE" | head -40 || true
+    for f in build-fuzz/findings/"$name"-*; do
+      [ -f "$f" ] && echo "-- $name: finding $(basename "$f"), $(wc -c <"$f") bytes, base64: $(head -c 4096 "$f" | base64 -w0)"
+    done
+  fi
 done
 echo "fuzz: ${#HARNESSES[@]} harnesses x ${SECONDS_EACH}s, $JOBS_AT_ONCE at a time: $(($(date +%s) - t0)) s"
 if find build-fuzz/findings -maxdepth 1 -type f | grep -q .; then echo "fuzz: findings in build-fuzz/findings"; exit 1; fi

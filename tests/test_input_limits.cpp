@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "pneuma/baker/character.hpp"
 #include "pneuma/baker/clip.hpp"
 #include "pneuma/baker/corpus.hpp"
 #include "pneuma/baker/mesh_import.hpp"
@@ -107,8 +108,9 @@ TEST_CASE("corpus manifest: an anchor index above 2^32 is refused, not truncated
 }
 
 TEST_CASE("glTF template reader: a byteStride that wraps offset + count * stride is refused") {
-    // Before the fix: 4 * 2^62 wrapped to 0, the bounds check passed and the reader walked 2^62
-    // bytes past the buffer.
+    // Found when the template reader parsed glTF itself: 4 * 2^62 wrapped to 0, the bounds check
+    // passed and the reader walked 2^62 bytes past the buffer. It now reads through the
+    // character importer (tinygltf); the inputs stay as regression tests.
     TempDir d;
     const std::string buffer = std::string(R"({"byteLength":60,"uri":"data:application/octet-stream;base64,)") + std::string(80, 'A') + "\"}";
     auto gltf = [&](const std::string& stride, const std::string& extra_buffers) {
@@ -120,11 +122,13 @@ TEST_CASE("glTF template reader: a byteStride that wraps offset + count * stride
     TriMesh m;
     Status s = read_gltf_mesh(d.write("wrap.gltf", gltf(",\"byteStride\":4611686018427387904", "")), m);
     REQUIRE_FALSE(s);
-    CHECK(s.message().find("wrap.gltf: bufferView of accessor 0: byteStride 4611686018427387904") != std::string::npos);
+    CHECK(s.message().find("wrap.gltf: ") != std::string::npos);
+    CHECK(s.message().find("byteStride") != std::string::npos);
     // A second buffer without a uri outside a GLB (before: a copy of the BIN chunk per buffer).
     s = read_gltf_mesh(d.write("nouri.gltf", gltf("", ",{\"byteLength\":0}")), m);
     REQUIRE_FALSE(s);
-    CHECK(s.message().find("buffers[1] has no uri") != std::string::npos);
+    CHECK(s.message().find("nouri.gltf: ") != std::string::npos);
+    CHECK(s.message().find("'uri' is missing") != std::string::npos);
 }
 
 TEST_CASE("clip import: a header that is not UTF-8 still makes a clip (found by fuzz_clip_csv)") {
@@ -176,4 +180,43 @@ TEST_CASE("PLY: a huge, fractional or NaN list count or index is refused, never 
     }
     REQUIRE(read_ply(d.write("ok.ply", head + "3 0 1 2\n"), m));
     CHECK(m.triangles.size() == 3);
+}
+
+TEST_CASE("glTF: signed index types and short TRS arrays are refused, never cast or overread (found by fuzz_gltf in CI)") {
+    // fuzz_gltf found two bugs of the template reader when it parsed glTF itself: indices of a
+    // signed type (SHORT, -2047) cast to unsigned (UBSan), and a node "translation" with fewer
+    // than 3 numbers read past the JSON array (ASan, heap-buffer-overflow in nlohmann::json).
+    // The character importer had the first one too. Both readers are now one (tinygltf).
+    TempDir d;
+    // Four vertices (a tetrahedron), 12 indices; `extra` goes into the node.
+    const std::string positions = "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/";  // 48 bytes
+    auto gltf = [&](int index_type, const std::string& node_extra) {
+        // Index bytes: 0 2 1, 0 1 3, 0 3 2, 1 2 3 as 16-bit, then 0xF801 (-2047 signed) in the last one.
+        const std::string idx = index_type == 5122 ? "AAACAAEAAAABAAMAAAADAAIAAQACAAH4" : "AAACAAEAAAABAAMAAAADAAIAAQACAAMA";
+        return std::string(R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0)") + node_extra + "}]," +
+               R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)" +
+               R"("accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3"},)" +
+               R"({"bufferView":1,"componentType":)" + std::to_string(index_type) + R"(,"count":12,"type":"SCALAR"}],)" +
+               R"("bufferViews":[{"buffer":0,"byteLength":48},{"buffer":1,"byteLength":24}],)" +
+               R"("buffers":[{"byteLength":48,"uri":"data:application/octet-stream;base64,)" + positions + R"("},)" +
+               R"({"byteLength":24,"uri":"data:application/octet-stream;base64,)" + idx + R"("}]})";
+    };
+    TriMesh m;
+    Character c;
+    REQUIRE_MESSAGE(read_gltf_mesh(d.write("ok.gltf", gltf(5123, "")), m), "the well-formed file reads");
+    CHECK(m.triangles.size() == 4);
+    const std::string signed_path = d.write("signed.gltf", gltf(5122, ""));
+    for (const Status& s : {read_gltf_mesh(signed_path, m), import_character(signed_path, {}, c)}) {
+        CHECK_FALSE(s);
+        CHECK_MESSAGE(s.message().find("signed.gltf") != std::string::npos, s.message());
+        CHECK_MESSAGE(s.message().find("componentType: 5122 is not an unsigned integer type") != std::string::npos, s.message());
+    }
+    for (const char* trs : {R"(,"translation":[0,0])", R"(,"rotation":[0,0,1])", R"(,"scale":[1,1])"}) {
+        const std::string path = d.write("short.gltf", gltf(5123, trs));
+        for (const Status& s : {read_gltf_mesh(path, m), import_character(path, {}, c)}) {
+            CHECK_FALSE(s);
+            CHECK_MESSAGE(s.message().find("short.gltf: nodes[0].") != std::string::npos, s.message());
+            CHECK_MESSAGE(s.message().find("numbers, has") != std::string::npos, s.message());
+        }
+    }
 }

@@ -40,9 +40,10 @@ Status read_obj_mesh(const std::string& path, const TemplateImportOptions& optio
 Status rig_imported_mesh(TriMesh mesh, const TemplateImportOptions& options, const std::string& name, RiggedBody& out);
 
 // Reads every triangle primitive of a glTF 2.0 file (.gltf with embedded or external buffers,
-// or .glb) into one mesh: POSITION and indices, node transforms (matrix or TRS) applied, one
-// scene. Geometry only: materials, skins and images are ignored; Draco-compressed
-// primitives are refused with a message.
+// or .glb, KHR_draco_mesh_compression included) into one mesh, through the character importer
+// (import_character): positions in the file's frame and units, node transforms and skinning
+// applied, the default scene, coincident vertices welded. Geometry only: materials and images
+// are ignored. Errors and limits are the character importer's.
 Status read_gltf_mesh(const std::string& path, TriMesh& out);
 
 // read_obj_mesh (.obj) or read_gltf_mesh (.gltf, .glb), then rig_imported_mesh.
