@@ -63,6 +63,161 @@ bool fit_line(const std::vector<double>& v, const double* y, size_t stride, doub
 
 struct Cancelled {};
 
+// ---- Components 1-2: the chest and stomach directions ------------------------------------
+// The paper reads its first two principal components as chest and stomach motion (section 5.1,
+// figure 8). PCA orders directions by variance only: when held full inhales and exhales
+// (3 L, 8 times a tidal breath) are in the corpus, the small differences between subjects'
+// deep-breath shapes outweigh the chest-versus-stomach contrast of the tidal trials, and
+// component 2 mixes the stomach with them. Here the two directions are fitted instead: a scan
+// of a used trial of type s (section 6.2) at volume v is v (s c + (1 - s) d) from its subject's
+// mean, and c, d (chest and stomach shape change per litre, in the gradient domain) are the
+// least-squares solution over those scans, B X (X^T X)^-1 with X_i = v_i (s, 1 - s) centred
+// per subject (no per-trial intercept: at equal volume the trials of a subject differ only by
+// their type; per-trial intercepts gave 30% larger angles to synth's directions). Components
+// 1-2 are that plane, ordered by variance within it; components 3..M are the principal
+// components of B off the plane (Gram matrix K - Y Y^T, Y = B^T E). The span changes, the
+// rest of the pipeline (eq. 7 per trial, types, bins, eq. 8) runs on these components.
+struct PlaneResult {
+    bool rotated = false;
+    PlaneReport report;
+};
+
+PlaneResult chest_stomach_plane(const Eigen::Map<const Eigen::MatrixXf>& B, const Eigen::MatrixXd& K, const std::vector<double>& v,
+                                const std::vector<std::vector<uint32_t>>& trial_scans, const std::vector<TrialReport>& trials,
+                                const std::vector<uint32_t>& subject_of, uint32_t M, std::vector<double>& coef, Eigen::MatrixXf& G) {
+    const Eigen::Index R = B.rows(), N = B.cols();
+    PlaneResult out;
+    PlaneReport& pr = out.report;
+    Eigen::MatrixXd X = Eigen::MatrixXd::Zero(N, 2);
+    pr.type_min = 1, pr.type_max = 0;
+    std::vector<bool> in(N, false);
+    for (size_t t = 0; t < trials.size(); ++t) {
+        if (!trials[t].used) continue;
+        const double s = trials[t].type;
+        for (uint32_t i : trial_scans[t]) X(i, 0) = v[i] * s, X(i, 1) = v[i] * (1 - s), in[i] = true;
+        pr.trials++;
+        pr.type_min = std::min(pr.type_min, (float)s);
+        pr.type_max = std::max(pr.type_max, (float)s);
+    }
+    // Centred per subject over its used scans (B is centred per subject: with the regressors
+    // centred the same way, the mean of B over those scans drops out of B X).
+    {
+        std::map<uint32_t, std::array<double, 3>> acc;
+        for (Eigen::Index i = 0; i < N; ++i)
+            if (in[i]) {
+                auto& a = acc[subject_of[i]];
+                a[0] += X(i, 0), a[1] += X(i, 1), a[2] += 1;
+            }
+        for (Eigen::Index i = 0; i < N; ++i)
+            if (in[i]) {
+                const auto& a = acc[subject_of[i]];
+                X(i, 0) -= a[0] / a[2], X(i, 1) -= a[1] / a[2];
+            }
+    }
+    const Eigen::Matrix2d A = X.transpose() * X;
+    if (pr.trials < 2 || pr.type_max - pr.type_min < 0.2f || !(A.determinant() > 1e-6 * A.trace() * A.trace())) {
+        pr.note = "the used trials' types do not spread enough to tell chest from stomach (" + std::to_string(pr.trials) +
+                  " trials, types " + std::to_string(pr.type_min) + ".." + std::to_string(pr.type_max) + ")";
+        return out;
+    }
+    // Z = B X, column by column of B (contiguous), in double.
+    Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(R, 2);
+    for (Eigen::Index i = 0; i < N; ++i) {
+        if (X(i, 0) == 0 && X(i, 1) == 0) continue;
+        const float* b = B.data() + i * R;
+        const double x0 = X(i, 0), x1 = X(i, 1);
+        for (Eigen::Index r = 0; r < R; ++r) Z(r, 0) += b[r] * x0, Z(r, 1) += b[r] * x1;
+    }
+    const Eigen::MatrixXd CD = Z * A.inverse();  // columns: chest (s = 1) and stomach (s = 0) per litre
+    const double nc = CD.col(0).norm(), nd = CD.col(1).norm();
+    if (!(nc > 0) || !(nd > 0)) {
+        pr.note = "the fitted chest or stomach direction is zero";
+        return out;
+    }
+    pr.chest_stomach_angle_deg = (float)(std::acos(std::clamp(CD.col(0).dot(CD.col(1)) / (nc * nd), -1.0, 1.0)) * (180.0 / 3.14159265358979323846));
+    Eigen::MatrixXd E(R, 2);
+    E.col(0) = CD.col(0) / nc;
+    E.col(1) = CD.col(1) - E.col(0).dot(CD.col(1)) * E.col(0);
+    if (!(E.col(1).norm() > 1e-3 * nd)) {
+        pr.note = "the fitted chest and stomach directions are parallel";
+        return out;
+    }
+    E.col(1).normalize();
+    // Coefficients on the plane, Y = B^T E, and the plane ordered by variance within it.
+    Eigen::MatrixXd Y(N, 2);
+    for (Eigen::Index i = 0; i < N; ++i) {
+        const float* b = B.data() + i * R;
+        double y0 = 0, y1 = 0;
+        for (Eigen::Index r = 0; r < R; ++r) y0 += b[r] * E(r, 0), y1 += b[r] * E(r, 1);
+        Y(i, 0) = y0, Y(i, 1) = y1;
+    }
+    {
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> e2(Y.transpose() * Y);
+        Eigen::Matrix2d Q;
+        Q.col(0) = e2.eigenvectors().col(1);
+        Q.col(1) = e2.eigenvectors().col(0);
+        E = E * Q;
+        Y = Y * Q;
+    }
+    // The rest: principal components of B off the plane.
+    const uint32_t M2 = M - 2;
+    Eigen::MatrixXd U2(N, M2);
+    std::vector<double> lam2(M2);
+    if (M2) {
+        const Eigen::MatrixXd K2 = K - Y * Y.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(K2);
+        if (es.info() != Eigen::Success) {
+            pr.note = "the PCA off the plane did not converge";
+            return out;
+        }
+        const double lmax = std::max(es.eigenvalues()[N - 1], 1e-300);
+        for (uint32_t m = 0; m < M2; ++m) {
+            lam2[m] = es.eigenvalues()[N - 1 - m];
+            if (!(lam2[m] > 1e-9 * lmax)) {
+                pr.note = "fewer than " + std::to_string(M2) + " directions of variance off the plane";
+                return out;
+            }
+            U2.col(m) = es.eigenvectors().col(N - 1 - m);
+        }
+    }
+    // Report: the plane against PCA components 1-2 (the current G), before replacing them.
+    {
+        const Eigen::MatrixXd P2 = G.leftCols(2).cast<double>();
+        const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(E.transpose() * P2).singularValues();
+        pr.pca_angle_deg = (float)(std::acos(std::clamp(sv.minCoeff(), 0.0, 1.0)) * (180.0 / 3.14159265358979323846));
+        double pv = 0;
+        for (size_t i = 0; i < (size_t)N; ++i) pv += coef[i * M] * coef[i * M] + coef[i * M + 1] * coef[i * M + 1];
+        pr.pca_variance_explained = (float)(pv / K.trace());
+        pr.variance_explained = (float)((Y.array() * Y.array()).sum() / K.trace());
+    }
+    Eigen::MatrixXf Gn(R, M);
+    Gn.leftCols(2) = E.cast<float>();
+    if (M2) {
+        Eigen::MatrixXd Wd = U2;
+        for (uint32_t m = 0; m < M2; ++m) Wd.col(m) /= std::sqrt(lam2[m]);
+        const Eigen::MatrixXf W = Wd.cast<float>();
+        Gn.rightCols(M2) = B * W;
+        Gn.rightCols(M2) -= (E * (Y.transpose() * Wd)).cast<float>();
+    }
+    for (Eigen::Index i = 0; i < N; ++i) {
+        coef[i * M] = Y(i, 0), coef[i * M + 1] = Y(i, 1);
+        for (uint32_t m = 0; m < M2; ++m) coef[i * M + 2 + m] = std::sqrt(lam2[m]) * U2(i, m);
+    }
+    // Sign: inhaling increases every coefficient, as for the principal components.
+    for (uint32_t m = 0; m < M; ++m) {
+        std::vector<double> b(N);
+        for (Eigen::Index i = 0; i < N; ++i) b[i] = coef[i * M + m];
+        if (correlation(b, v) < 0) {
+            Gn.col(m) = -Gn.col(m);
+            for (Eigen::Index i = 0; i < N; ++i) coef[i * M + m] = -coef[i * M + m];
+        }
+    }
+    G = std::move(Gn);
+    pr.applied = true;
+    out.rotated = true;
+    return out;
+}
+
 // The shape matrix (one column of 9F floats per scan): in memory when it fits the budget,
 // otherwise in a temporary file mapped into memory, so that the operating system pages it in
 // and out. Every pass over it (the in-place B = S - D, the Gram matrix by row chunks, G = B U)
@@ -335,40 +490,27 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
         }
         Eigen::MatrixXf W_U((Eigen::Index)N, (Eigen::Index)M);
         for (uint32_t m = 0; m < M; ++m) W_U.col(m) = (U.col(m) / std::sqrt(lambda[m])).cast<float>();
-        const Eigen::MatrixXf G = B * W_U;  // R x M, unit columns
+        Eigen::MatrixXf G = B * W_U;  // R x M, unit columns
         rep.eigenvalues = lambda;
         rep.seconds_pca = seconds_since(t_pca);
         report(0.9f, "breathing model");
 
         const auto t_model = Clock::now();
-        model = LearnedModel{};
-        model.mesh = mesh;
-        model.beta = opt.beta;
-        model.basis_count = M;
-        model.bases.resize(size_t(M) * R);
-        for (uint32_t m = 0; m < M; ++m)
-            for (size_t r = 0; r < R; ++r) model.bases[m * R + r] = G(r, m);
-        model.components.resize(M);
-        double explained = 0;
-        for (uint32_t m = 0; m < M; ++m) {
-            std::vector<double> b(N);
-            for (size_t i = 0; i < N; ++i) b[i] = coef[i * M + m];
-            pn_model_component& k = model.components[m];
-            k.sigma = (float)std::sqrt(lambda[m] / N);
-            k.variance_explained = (float)(lambda[m] / trace);
-            k.volume_correlation = (float)correlation(b, v);
-            explained += lambda[m] / trace;
-        }
-        model.variance_explained = (float)std::min(1.0, explained);
-
         // ---- Per trial: eq. 7, and the breathing type (section 6.2) ----
         std::vector<std::vector<uint32_t>> trial_scans(T);
         std::vector<double> trial_svv(T, 0.0);  // sum of (v - mean v)^2 per trial: its eq. 7 slope's precision
         for (size_t i = 0; i < N; ++i) trial_scans[trial_of[i]].push_back((uint32_t)i);
-        rep.trials.resize(T);
+        for (size_t t = 0; t < T; ++t) {
+            double mv = 0;
+            for (uint32_t i : trial_scans[t]) mv += v[i] / double(trial_scans[t].size());
+            for (uint32_t i : trial_scans[t]) trial_svv[t] += (v[i] - mv) * (v[i] - mv);
+        }
         std::vector<double> grad(F * 9), x0(V * 3), x1(V * 3);
         TorsoRegions torso;
         torso.init(mesh);
+        // Eq. 7 and the type of every trial on the current components (coef, G).
+        auto fit_trials = [&] {
+        rep.trials.assign(T, TrialReport{});
         for (size_t t = 0; t < T; ++t) {
             TrialReport& tr = rep.trials[t];
             const uint32_t j = trial_keys[t].first;
@@ -378,11 +520,6 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
             tr.scans = (uint32_t)trial_scans[t].size();
             std::vector<double> tv;
             for (uint32_t i : trial_scans[t]) tv.push_back(v[i]);
-            {
-                double mv = 0;
-                for (double x : tv) mv += x / tv.size();
-                for (double x : tv) trial_svv[t] += (x - mv) * (x - mv);
-            }
             tr.v_min = (float)*std::min_element(tv.begin(), tv.end());
             tr.v_max = (float)*std::max_element(tv.begin(), tv.end());
             tr.w.assign(2 * M, 0.f);
@@ -469,12 +606,44 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
             tr.bin = std::min<uint32_t>(opt.type_bins - 1, (uint32_t)std::floor(tr.type * opt.type_bins));
             tr.used = true;
         }
+        };
+        fit_trials();
+        if (opt.chest_stomach_plane && M >= 2) {
+            // ---- Components 1-2: the chest and stomach directions (docs/learn.md) ----
+            PlaneResult pr = chest_stomach_plane(B, K, v, trial_scans, rep.trials, subject_of, M, coef, G);
+            rep.plane = pr.report;
+            if (pr.rotated) fit_trials();
+            else rep.warnings.push_back("components 1-2 are the plain principal components: " + pr.report.note);
+        }
         uint32_t used_trials = 0;
         for (const TrialReport& tr : rep.trials) {
             if (tr.used) ++used_trials;
             else rep.warnings.push_back("trial '" + tr.trial + "' of subject '" + tr.subject + "' not used: " + tr.note);
         }
         if (!used_trials) return Status::error("learn: no trial has enough scans with a volume spread to fit eq. 7");
+        model = LearnedModel{};
+        model.mesh = mesh;
+        model.beta = opt.beta;
+        model.basis_count = M;
+        model.bases.resize(size_t(M) * R);
+        for (uint32_t m = 0; m < M; ++m)
+            for (size_t r = 0; r < R; ++r) model.bases[m * R + r] = G(r, m);
+        model.components.resize(M);
+        double explained = 0;
+        for (uint32_t m = 0; m < M; ++m) {
+            std::vector<double> b(N);
+            for (size_t i = 0; i < N; ++i) b[i] = coef[i * M + m];
+            pn_model_component& k = model.components[m];
+            double var = 0;  // sum of b^2: lambda_m for a principal component
+            for (double x : b) var += x * x;
+            rep.component_variance.push_back(var);
+            k.sigma = (float)std::sqrt(var / N);
+            k.variance_explained = (float)(var / trace);
+            k.volume_correlation = (float)correlation(b, v);
+            explained += var / trace;
+        }
+        model.variance_explained = (float)std::min(1.0, explained);
+
         report(0.94f, "type bins");
 
         // ---- Type bins, aggregate linear models, table knots (section 6.3) ----

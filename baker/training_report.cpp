@@ -28,16 +28,29 @@ nlohmann::json stats_json(const LearnReport& r, const LearnOptions* opt) {
     if (opt)
         j["settings"] = {{"components", opt->components}, {"beta", opt->beta}, {"pose_components", opt->pose_components},
                          {"pose_min_correlation", opt->pose_min_correlation}, {"type_bins", opt->type_bins},
-                         {"min_trials_per_bin", opt->min_trials_per_bin}, {"min_scans_per_trial", opt->min_scans_per_trial}};
+                         {"min_trials_per_bin", opt->min_trials_per_bin}, {"min_scans_per_trial", opt->min_scans_per_trial},
+                         {"chest_stomach_plane", opt->chest_stomach_plane}};
     nlohmann::json comps = nlohmann::json::array();
     double cum = 0;
-    for (size_t m = 0; m < r.eigenvalues.size(); ++m) {
-        const double share = r.total_variance > 0 ? r.eigenvalues[m] / r.total_variance : 0;
+    for (size_t m = 0; m < r.component_variance.size(); ++m) {
+        const double share = r.total_variance > 0 ? r.component_variance[m] / r.total_variance : 0;
+        const double pca = r.total_variance > 0 && m < r.eigenvalues.size() ? r.eigenvalues[m] / r.total_variance : 0;
         cum += share;
-        comps.push_back({{"component", m + 1}, {"variance_explained", round6(share)}, {"cumulative", round6(cum)}});
+        comps.push_back({{"component", m + 1}, {"variance_explained", round6(share)}, {"cumulative", round6(cum)},
+                         {"pca_variance_explained", round6(pca)}});
     }
     j["breathing_components"] = comps;
     j["variance_explained_total"] = round6(cum);
+    const PlaneReport& pl = r.plane;
+    j["components_1_2"] = {{"chest_stomach_plane", pl.applied},
+                           {"note", pl.applied ? "components 1-2 span the chest and stomach directions fitted to the trials' types; 3.. are principal components off that plane"
+                                               : (pl.note.empty() ? "plain principal components" : pl.note)},
+                           {"trials", pl.trials},
+                           {"type_range", {round6(pl.type_min), round6(pl.type_max)}},
+                           {"chest_stomach_angle_deg", round6(pl.chest_stomach_angle_deg)},
+                           {"angle_to_pca_1_2_deg", round6(pl.pca_angle_deg)},
+                           {"variance_explained", round6(pl.variance_explained)},
+                           {"pca_1_2_variance_explained", round6(pl.pca_variance_explained)}};
     nlohmann::json trials = nlohmann::json::array();
     for (const TrialReport& t : r.trials) {
         nlohmann::json e = {{"subject", t.subject}, {"sex", sex_name(t.sex)}, {"trial", t.trial}, {"scans", t.scans}, {"used", t.used},
@@ -98,11 +111,18 @@ std::string training_summary(const LearnReport& r, const LearnedModel& m) {
     o += "corpus: " + std::to_string(r.subjects) + " subjects (" + std::to_string(r.subjects_by_sex[0]) + " male, " + std::to_string(r.subjects_by_sex[1]) +
          " female), " + std::to_string(r.scans) + " scans, template " + std::to_string(r.vertices) + " vertices / " + std::to_string(r.triangles) +
          " triangles / " + std::to_string(r.parts) + " parts\n";
-    o += "breathing PCA: " + std::to_string(m.basis_count) + " components explain " + fmt("%.1f", 100.0 * m.variance_explained) + "% of the variance\n  per component (%):";
+    o += "breathing components: " + std::to_string(m.basis_count) + " explain " + fmt("%.1f", 100.0 * m.variance_explained) + "% of the variance\n  per component (%):";
     for (size_t k = 0; k < m.components.size() && k < 20; ++k) o += " " + fmt("%.1f", 100.0 * m.components[k].variance_explained);
     o += "\n  correlation with volume:";
     for (size_t k = 0; k < m.components.size() && k < 8; ++k) o += " " + fmt("%+.2f", m.components[k].volume_correlation);
     o += "\n  above the scan-noise floor: " + std::to_string(r.signal_components) + " of " + std::to_string(m.basis_count) + " components";
+    if (r.plane.applied)
+        o += "\n  components 1-2: the chest and stomach directions fitted to " + std::to_string(r.plane.trials) + " trials' types (" +
+             fmt("%.2f", r.plane.type_min) + " .. " + fmt("%.2f", r.plane.type_max) + "), " + fmt("%.1f", r.plane.chest_stomach_angle_deg) +
+             " deg apart; " + fmt("%.1f", 100.0 * r.plane.variance_explained) + "% of the variance (PCA components 1-2: " +
+             fmt("%.1f", 100.0 * r.plane.pca_variance_explained) + "%, " + fmt("%.1f", r.plane.pca_angle_deg) + " deg from the plane)";
+    else
+        o += "\n  components 1-2: plain principal components" + (r.plane.note.empty() ? std::string() : " (" + r.plane.note + ")");
     if (!r.skipped_scans.empty()) {
         o += "\n\nSKIPPED " + std::to_string(r.skipped_scans.size()) + " unusable scans (--skip-bad; all in report.json):";
         for (size_t i = 0; i < r.skipped_scans.size() && i < 100; ++i) o += "\n  " + r.skipped_scans[i].file + ": " + r.skipped_scans[i].reason;

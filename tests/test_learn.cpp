@@ -286,3 +286,40 @@ TEST_CASE("the chest share is one definition: closed regions, seams welded, ches
     CHECK(chest_share(s0, split.volumes_l(xs.data())) == doctest::Approx(share).epsilon(1e-9));
     CHECK(std::isnan(chest_share(w0, w0)));
 }
+
+TEST_CASE("components 1-2: the fitted chest and stomach plane by default, plain PCA with chest_stomach_plane off or a single type") {
+    const Learned& l = learned();
+    REQUIRE(l.report.plane.applied);
+    CHECK(l.report.plane.trials > 2);
+    CHECK(l.report.plane.type_max - l.report.plane.type_min >= 0.2f);
+    CHECK(l.report.component_variance.size() == l.model.basis_count);
+    // Orthonormal components, every coefficient rising with volume.
+    const size_t R = l.model.mesh.triangle_count() * 9;
+    for (uint32_t a = 0; a < l.model.basis_count; ++a) {
+        CHECK(l.model.components[a].volume_correlation >= 0.f);
+        for (uint32_t b = 0; b <= a; ++b) {
+            double d = 0;
+            for (size_t r = 0; r < R; ++r) d += double(l.model.bases[a * R + r]) * l.model.bases[b * R + r];
+            CHECK(d == doctest::Approx(a == b ? 1.0 : 0.0).epsilon(1e-3).scale(1.0));
+        }
+    }
+    CHECK(training_summary(l.report, l.model).find("components 1-2: the chest and stomach directions") != std::string::npos);
+    // Plain PCA: each component's variance is its eigenvalue, in decreasing order.
+    LearnOptions o;
+    o.chest_stomach_plane = false;
+    LearnedModel pca;
+    LearnReport rep;
+    REQUIRE(learn_model(fixture(), o, {}, pca, &rep).ok());
+    CHECK_FALSE(rep.plane.applied);
+    for (uint32_t m = 0; m < pca.basis_count; ++m) CHECK(rep.component_variance[m] == doctest::Approx(rep.eigenvalues[m]).epsilon(1e-6));
+    // One trial (one type) cannot tell chest from stomach: plain PCA, with a warning.
+    FixtureOptions fo;
+    fo.subjects = 1;
+    fo.trials_per_subject = 1;
+    fo.scans_per_trial = 6;
+    FixtureCorpus narrow(fo);
+    REQUIRE(learn_model(narrow, LearnOptions{}, {}, pca, &rep).ok());
+    bool warned = false;
+    for (const std::string& w : rep.warnings) warned |= w.find("components 1-2 are the plain principal components") != std::string::npos;
+    CHECK_MESSAGE((!rep.plane.applied && warned), "types " << rep.plane.type_min << " .. " << rep.plane.type_max);
+}

@@ -18,9 +18,11 @@ int cmd_learn(const Args& args) {
     const char* usage =
         "usage: pneuma-bake learn CORPUS --out model.pnml [--report DIR] [--components M] [--beta B]\n"
         "                         [--pose-components N] [--bins K] [--threads T] [--memory-budget GB]\n"
-        "                         [--spill-dir DIR] [--skip-bad] [--quiet]\n"
+        "                         [--spill-dir DIR] [--skip-bad] [--pca-only] [--quiet]\n"
         "  every scan is checked first; unusable ones (unreadable, damaged, wrong vertex count, NaN) are\n"
         "  listed (also in DIR/bad_scans.json) and learning stops, unless --skip-bad: then it learns from the rest\n"
+        "  --pca-only: components 1-2 are plain principal components (default: the fitted chest and stomach\n"
+        "  directions, the rest principal components off that plane; docs/learn.md)\n"
         "  --memory-budget: above this the shape matrix (36 x triangles x scans bytes) goes to a mapped\n"
         "  temporary file in --spill-dir (default: the system's temporary directory); default 6 GB";
     std::string corpus, out, report_dir;
@@ -45,6 +47,7 @@ int cmd_learn(const Args& args) {
         else if (a == "--spill-dir" && i + 1 < args.size()) opt.spill_directory = args[++i];
         else if (a == "--quiet") quiet = true;
         else if (a == "--skip-bad") skip_bad = true;
+        else if (a == "--pca-only") opt.chest_stomach_plane = false;
         else if (a.rfind("--", 0) != 0 && corpus.empty()) corpus = a;
         else return fail("learn: bad or incomplete argument '" + a + "'\n" + usage);
     }

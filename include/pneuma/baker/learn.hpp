@@ -80,6 +80,22 @@ struct LearnOptions {
     uint64_t max_memory_bytes = uint64_t(6) << 30;
     std::string spill_directory;
     bool keep_scan_table = true;   // keep per-scan (v, b_1..b_4) in the report for figure 10
+    // Components 1-2 span the chest and stomach directions fitted to the trials' slopes and
+    // types, the rest are the principal components of what lies off that plane (docs/learn.md,
+    // "Components 1-2"). false: plain PCA for all M (the paper's section 5.1 as written).
+    bool chest_stomach_plane = true;
+};
+
+// How components 1-2 were chosen (LearnOptions::chest_stomach_plane).
+struct PlaneReport {
+    bool applied = false;
+    std::string note;                  // why not, when not applied
+    uint32_t trials = 0;               // trials whose slopes fitted the plane
+    float type_min = 0, type_max = 0;  // their types
+    float chest_stomach_angle_deg = 0; // between the fitted chest and stomach directions
+    float pca_angle_deg = 0;           // largest principal angle between the plane and PCA components 1-2
+    float pca_variance_explained = 0;  // of PCA components 1-2 together
+    float variance_explained = 0;      // of the plane (components 1-2) together
 };
 
 // What learning found, for the training report (JSON, summary, figures 10-12).
@@ -109,6 +125,7 @@ struct LearnReport {
     uint32_t subjects = 0, scans = 0, vertices = 0, triangles = 0, parts = 0;
     std::array<uint32_t, 2> subjects_by_sex{};
     std::vector<double> eigenvalues;      // breathing PCA, all computed (up to components)
+    std::vector<double> component_variance;  // of the model's components (= eigenvalues without the plane)
     double total_variance = 0;
     std::vector<TrialReport> trials;
     std::vector<ScanRow> scan_rows;
@@ -117,6 +134,7 @@ struct LearnReport {
     // Breathing components whose variance rises clearly above the scan-noise floor (the median
     // eigenvalue of the within-subject residuals: noise spreads evenly over all directions).
     uint32_t signal_components = 0;
+    PlaneReport plane;
     // Why the model is too weak to be trusted (also in `warnings`, prefixed "WEAK MODEL:"):
     // few subjects or usable trials, types poorly covered, no component above the noise.
     std::vector<std::string> weaknesses;
