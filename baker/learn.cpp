@@ -68,29 +68,31 @@ struct Cancelled {};
 // figure 8). PCA orders directions by variance only: when held full inhales and exhales
 // (3 L, 8 times a tidal breath) are in the corpus, the small differences between subjects'
 // deep-breath shapes outweigh the chest-versus-stomach contrast of the tidal trials, and
-// component 2 mixes the stomach with them. Here the two directions are fitted instead: a scan
-// of a used trial of type s (section 6.2) at volume v is v (s c + (1 - s) d) from its subject's
-// mean, and c, d (chest and stomach shape change per litre, in the gradient domain) are the
-// least-squares solution over those scans, B X (X^T X)^-1 with X_i = v_i (s, 1 - s) centred
-// per subject (no per-trial intercept: at equal volume the trials of a subject differ only by
-// their type; per-trial intercepts gave 30% larger angles to synth's directions). Components
-// 1-2 are that plane, ordered by variance within it; components 3..M are the principal
-// components of B off the plane (Gram matrix K - Y Y^T, Y = B^T E). The span changes, the
-// rest of the pipeline (eq. 7 per trial, types, bins, eq. 8) runs on these components.
+// component 2 mixes the stomach with them. Here the M principal components are rotated (their
+// span, the paper's, is kept) so that components 1-2 span the chest and stomach directions
+// fitted to the data: a scan of a used trial of type s (section 6.2) at volume v is
+// v (s c + (1 - s) d) from its subject's mean, and c, d (chest and stomach change per litre, in
+// the components' coefficients) are the least-squares solution C^T X (X^T X)^-1 over those
+// scans, with C the scans' coefficients and X_i = v_i (s, 1 - s) centred per subject (no
+// per-trial intercept: at equal volume a subject's trials differ only by their type; per-trial
+// intercepts gave 30% larger angles to synth's directions). Components 1-2: an orthonormal
+// basis of span(c, d), ordered by variance within it; 3..M: the principal directions of the
+// coefficients off that plane. The rest of the pipeline (eq. 7 per trial, types, bins, eq. 8)
+// runs on the rotated components.
 struct PlaneResult {
     bool rotated = false;
     PlaneReport report;
 };
 
-PlaneResult chest_stomach_plane(const Eigen::Map<const Eigen::MatrixXf>& B, const Eigen::MatrixXd& K, const std::vector<double>& v,
-                                const std::vector<std::vector<uint32_t>>& trial_scans, const std::vector<TrialReport>& trials,
-                                const std::vector<uint32_t>& subject_of, uint32_t M, std::vector<double>& coef, Eigen::MatrixXf& G) {
-    const Eigen::Index R = B.rows(), N = B.cols();
+PlaneResult chest_stomach_plane(const std::vector<double>& v, const std::vector<std::vector<uint32_t>>& trial_scans,
+                                const std::vector<TrialReport>& trials, const std::vector<uint32_t>& subject_of, uint32_t M,
+                                double total_variance, std::vector<double>& coef, Eigen::MatrixXf& G) {
+    const Eigen::Index N = (Eigen::Index)v.size(), Mi = (Eigen::Index)M;
     PlaneResult out;
     PlaneReport& pr = out.report;
     Eigen::MatrixXd X = Eigen::MatrixXd::Zero(N, 2);
-    pr.type_min = 1, pr.type_max = 0;
     std::vector<bool> in(N, false);
+    pr.type_min = 1, pr.type_max = 0;
     for (size_t t = 0; t < trials.size(); ++t) {
         if (!trials[t].used) continue;
         const double s = trials[t].type;
@@ -99,9 +101,9 @@ PlaneResult chest_stomach_plane(const Eigen::Map<const Eigen::MatrixXf>& B, cons
         pr.type_min = std::min(pr.type_min, (float)s);
         pr.type_max = std::max(pr.type_max, (float)s);
     }
-    // Centred per subject over its used scans (B is centred per subject: with the regressors
-    // centred the same way, the mean of B over those scans drops out of B X).
     {
+        // Centred per subject over its used scans (the coefficients are centred per subject:
+        // with the regressors centred the same way, their mean over those scans drops out).
         std::map<uint32_t, std::array<double, 3>> acc;
         for (Eigen::Index i = 0; i < N; ++i)
             if (in[i]) {
@@ -120,22 +122,16 @@ PlaneResult chest_stomach_plane(const Eigen::Map<const Eigen::MatrixXf>& B, cons
                   " trials, types " + std::to_string(pr.type_min) + ".." + std::to_string(pr.type_max) + ")";
         return out;
     }
-    // Z = B X, column by column of B (contiguous), in double.
-    Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(R, 2);
-    for (Eigen::Index i = 0; i < N; ++i) {
-        if (X(i, 0) == 0 && X(i, 1) == 0) continue;
-        const float* b = B.data() + i * R;
-        const double x0 = X(i, 0), x1 = X(i, 1);
-        for (Eigen::Index r = 0; r < R; ++r) Z(r, 0) += b[r] * x0, Z(r, 1) += b[r] * x1;
-    }
-    const Eigen::MatrixXd CD = Z * A.inverse();  // columns: chest (s = 1) and stomach (s = 0) per litre
+    const Eigen::MatrixXd C = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(coef.data(), N, Mi);
+    const Eigen::MatrixXd CD = C.transpose() * X * A.inverse();  // M x 2: chest (s = 1) and stomach (s = 0) per litre
     const double nc = CD.col(0).norm(), nd = CD.col(1).norm();
     if (!(nc > 0) || !(nd > 0)) {
         pr.note = "the fitted chest or stomach direction is zero";
         return out;
     }
-    pr.chest_stomach_angle_deg = (float)(std::acos(std::clamp(CD.col(0).dot(CD.col(1)) / (nc * nd), -1.0, 1.0)) * (180.0 / 3.14159265358979323846));
-    Eigen::MatrixXd E(R, 2);
+    constexpr double kDeg = 180.0 / 3.14159265358979323846;
+    pr.chest_stomach_angle_deg = (float)(std::acos(std::clamp(CD.col(0).dot(CD.col(1)) / (nc * nd), -1.0, 1.0)) * kDeg);
+    Eigen::MatrixXd E(Mi, 2);
     E.col(0) = CD.col(0) / nc;
     E.col(1) = CD.col(1) - E.col(0).dot(CD.col(1)) * E.col(0);
     if (!(E.col(1).norm() > 1e-3 * nd)) {
@@ -143,76 +139,43 @@ PlaneResult chest_stomach_plane(const Eigen::Map<const Eigen::MatrixXf>& B, cons
         return out;
     }
     E.col(1).normalize();
-    // Coefficients on the plane, Y = B^T E, and the plane ordered by variance within it.
-    Eigen::MatrixXd Y(N, 2);
-    for (Eigen::Index i = 0; i < N; ++i) {
-        const float* b = B.data() + i * R;
-        double y0 = 0, y1 = 0;
-        for (Eigen::Index r = 0; r < R; ++r) y0 += b[r] * E(r, 0), y1 += b[r] * E(r, 1);
-        Y(i, 0) = y0, Y(i, 1) = y1;
-    }
+    const Eigen::MatrixXd CC = C.transpose() * C;  // M x M (diagonal: the eigenvalues, for principal components)
     {
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> e2(Y.transpose() * Y);
-        Eigen::Matrix2d Q;
-        Q.col(0) = e2.eigenvectors().col(1);
-        Q.col(1) = e2.eigenvectors().col(0);
-        E = E * Q;
-        Y = Y * Q;
+        // Ordered by variance within the plane.
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> e2(E.transpose() * CC * E);
+        Eigen::Matrix2d Q2;
+        Q2.col(0) = e2.eigenvectors().col(1);
+        Q2.col(1) = e2.eigenvectors().col(0);
+        E = E * Q2;
     }
-    // The rest: principal components of B off the plane.
-    const uint32_t M2 = M - 2;
-    Eigen::MatrixXd U2(N, M2);
-    std::vector<double> lam2(M2);
-    if (M2) {
-        const Eigen::MatrixXd K2 = K - Y * Y.transpose();
-        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(K2);
+    // The rest: principal directions of the coefficients off the plane.
+    Eigen::MatrixXd Q(Mi, Mi);
+    Q.leftCols(2) = E;
+    if (M > 2) {
+        const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(Mi, Mi) - E * E.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(P * CC * P);
         if (es.info() != Eigen::Success) {
-            pr.note = "the PCA off the plane did not converge";
+            pr.note = "the rotation off the plane did not converge";
             return out;
         }
-        const double lmax = std::max(es.eigenvalues()[N - 1], 1e-300);
-        for (uint32_t m = 0; m < M2; ++m) {
-            lam2[m] = es.eigenvalues()[N - 1 - m];
-            if (!(lam2[m] > 1e-9 * lmax)) {
-                pr.note = "fewer than " + std::to_string(M2) + " directions of variance off the plane";
-                return out;
-            }
-            U2.col(m) = es.eigenvectors().col(N - 1 - m);
-        }
+        for (Eigen::Index m = 0; m < Mi - 2; ++m) Q.col(2 + m) = es.eigenvectors().col(Mi - 1 - m);
     }
-    // Report: the plane against PCA components 1-2 (the current G), before replacing them.
+    // Report: the plane against principal components 1-2, and the variance each pair holds.
     {
-        const Eigen::MatrixXd P2 = G.leftCols(2).cast<double>();
-        const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(E.transpose() * P2).singularValues();
-        pr.pca_angle_deg = (float)(std::acos(std::clamp(sv.minCoeff(), 0.0, 1.0)) * (180.0 / 3.14159265358979323846));
-        double pv = 0;
-        for (size_t i = 0; i < (size_t)N; ++i) pv += coef[i * M] * coef[i * M] + coef[i * M + 1] * coef[i * M + 1];
-        pr.pca_variance_explained = (float)(pv / K.trace());
-        pr.variance_explained = (float)((Y.array() * Y.array()).sum() / K.trace());
+        const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(E.topRows(2)).singularValues();
+        pr.pca_angle_deg = (float)(std::acos(std::clamp(sv.minCoeff(), 0.0, 1.0)) * kDeg);
+        pr.pca_variance_explained = (float)((CC(0, 0) + CC(1, 1)) / total_variance);
+        pr.variance_explained = (float)((E.transpose() * CC * E).trace() / total_variance);
     }
-    Eigen::MatrixXf Gn(R, M);
-    Gn.leftCols(2) = E.cast<float>();
-    if (M2) {
-        Eigen::MatrixXd Wd = U2;
-        for (uint32_t m = 0; m < M2; ++m) Wd.col(m) /= std::sqrt(lam2[m]);
-        const Eigen::MatrixXf W = Wd.cast<float>();
-        Gn.rightCols(M2) = B * W;
-        Gn.rightCols(M2) -= (E * (Y.transpose() * Wd)).cast<float>();
+    // Rotate: coefficients C Q, components G Q, each signed so that inhaling raises it.
+    Eigen::MatrixXd Cn = C * Q;
+    for (Eigen::Index m = 0; m < Mi; ++m) {
+        std::vector<double> b(Cn.col(m).data(), Cn.col(m).data() + N);
+        if (correlation(b, v) < 0) Cn.col(m) = -Cn.col(m), Q.col(m) = -Q.col(m);
     }
-    for (Eigen::Index i = 0; i < N; ++i) {
-        coef[i * M] = Y(i, 0), coef[i * M + 1] = Y(i, 1);
-        for (uint32_t m = 0; m < M2; ++m) coef[i * M + 2 + m] = std::sqrt(lam2[m]) * U2(i, m);
-    }
-    // Sign: inhaling increases every coefficient, as for the principal components.
-    for (uint32_t m = 0; m < M; ++m) {
-        std::vector<double> b(N);
-        for (Eigen::Index i = 0; i < N; ++i) b[i] = coef[i * M + m];
-        if (correlation(b, v) < 0) {
-            Gn.col(m) = -Gn.col(m);
-            for (Eigen::Index i = 0; i < N; ++i) coef[i * M + m] = -coef[i * M + m];
-        }
-    }
-    G = std::move(Gn);
+    for (Eigen::Index i = 0; i < N; ++i)
+        for (Eigen::Index m = 0; m < Mi; ++m) coef[i * M + m] = Cn(i, m);
+    G = (G.cast<double>() * Q).cast<float>();
     pr.applied = true;
     out.rotated = true;
     return out;
@@ -610,7 +573,7 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
         fit_trials();
         if (opt.chest_stomach_plane && M >= 2) {
             // ---- Components 1-2: the chest and stomach directions (docs/learn.md) ----
-            PlaneResult pr = chest_stomach_plane(B, K, v, trial_scans, rep.trials, subject_of, M, coef, G);
+            PlaneResult pr = chest_stomach_plane(v, trial_scans, rep.trials, subject_of, M, trace, coef, G);
             rep.plane = pr.report;
             if (pr.rotated) fit_trials();
             else rep.warnings.push_back("components 1-2 are the plain principal components: " + pr.report.note);

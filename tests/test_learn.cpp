@@ -312,6 +312,20 @@ TEST_CASE("components 1-2: the fitted chest and stomach plane by default, plain 
     REQUIRE(learn_model(fixture(), o, {}, pca, &rep).ok());
     CHECK_FALSE(rep.plane.applied);
     for (uint32_t m = 0; m < pca.basis_count; ++m) CHECK(rep.component_variance[m] == doctest::Approx(rep.eigenvalues[m]).epsilon(1e-6));
+    // The plane is a rotation of the principal components: the same span, hence the same trial
+    // types and the same total variance.
+    {
+        REQUIRE(pca.basis_count == l.model.basis_count);
+        Eigen::MatrixXd A(R, pca.basis_count), B(R, pca.basis_count);
+        for (uint32_t m = 0; m < pca.basis_count; ++m)
+            for (size_t r = 0; r < R; ++r) A(r, m) = pca.bases[m * R + r], B(r, m) = l.model.bases[m * R + r];
+        const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(A.transpose() * B).singularValues();
+        CHECK(sv.minCoeff() > 0.9999);  // every principal angle below 0.8 degrees
+        REQUIRE(rep.trials.size() == l.report.trials.size());
+        for (size_t t = 0; t < rep.trials.size(); ++t)
+            if (rep.trials[t].used) CHECK(rep.trials[t].type == doctest::Approx(l.report.trials[t].type).epsilon(1e-4).scale(1.0));
+        CHECK(pca.variance_explained == doctest::Approx(l.model.variance_explained).epsilon(1e-4));
+    }
     // One trial (one type) cannot tell chest from stomach: plain PCA, with a warning.
     FixtureOptions fo;
     fo.subjects = 1;

@@ -33,11 +33,12 @@ namespace {
 // The corpus of these tests: small enough to synthesize and learn in a few seconds.
 constexpr int kSubjects = 8, kScansPerTrial = 8, kExtremes = 2;
 constexpr uint64_t kSeed = 11;
-// The corpus of the component-direction tests: 24 subjects, 816 scans (about 30 s to
-// synthesize and learn in Release). The directions are fitted to the trials' slopes, whose
-// noise falls with the number of scans (8 subjects: 19 deg; 24: 8 deg; 48 subjects x 12 scans:
-// 5 deg, as vertex displacements).
-constexpr int kPlaneSubjects = 24, kPlaneScansPerTrial = 10;
+// The corpus of the component-direction tests: 48 subjects, 1,920 scans (about 2 minutes to
+// synthesize and learn in Release, 1.5 GB of shape matrix). The directions are fitted to the
+// trials' slopes, whose noise falls with the number of scans: components 1-2 are 12 deg from
+// synth's directions with 8 subjects x 8 scans, 8 deg with 24 x 10 and 4.4 deg with 48 x 12
+// (22, 13 and 8.7 deg in the gradient domain).
+constexpr int kPlaneSubjects = 48, kPlaneScansPerTrial = 12;
 
 struct SynthCorpus {
     std::string dir;
@@ -223,10 +224,11 @@ Eigen::MatrixXd first_components(const LearnedModel& model, uint32_t k) {
 }  // namespace
 
 // Components 1-2 against the generator's chest and stomach directions, on the larger corpus
-// (kPlaneSubjects). The angles are measured between the motions they make: each direction
-// (gradient domain) as the vertex displacement of the Poisson solve on the template. In the
-// gradient domain itself the registration noise's high frequencies, which the solve turns into
-// next to no motion, dominate the angle: it is reported too (about twice the displacement angle).
+// (kPlaneSubjects), in both domains: in the gradient domain (the components themselves, 9 numbers
+// per triangle) and between the motions they make (each direction as the vertex displacement of
+// the Poisson solve on the template). The gradient-domain angle is about twice the other: the
+// registration noise's high spatial frequencies, which the solve turns into next to no motion,
+// carry much of a learned direction's gradient-domain error.
 struct DirectionAngles {
     double both = 0, chest = 0, stomach = 0, first = 0;  // displacement space
     double both_gradient = 0, first_gradient = 0;
@@ -266,7 +268,9 @@ TEST_CASE("synth corpus: the first two learned components span the generator's c
                                << "; PCA components 1-2 lie " << l.report.plane.pca_angle_deg << " deg from it");
     const DirectionAngles a = direction_angles(l);
     CHECK(a.both <= 10.0);
+    CHECK(a.both_gradient <= 10.0);
     CHECK(a.first <= 10.0);
+    CHECK(a.first_gradient <= 10.0);
     CHECK(l.model.components[0].volume_correlation > 0.9f);
     // The components stay orthonormal (the bake and BreathSCAPE take them as a basis).
     const Eigen::MatrixXd G = first_components(l.model, l.model.basis_count);
