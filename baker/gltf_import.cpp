@@ -555,16 +555,17 @@ Status import_gltf(std::span<const uint8_t> bytes, const std::string& name, cons
         } else if (!n.matrix.empty()) {
             return Status::error(name + ": nodes[" + itos(i) + "].matrix: needs 16 numbers");
         }
-        // glTF 2.0 5.25: translation and scale are 3 numbers, rotation 4; absent means identity.
-        if (!n.translation.empty() && n.translation.size() != 3)
-            return Status::error(name + ": nodes[" + itos(i) + "].translation: needs 3 numbers, has " + itos(n.translation.size()));
-        if (!n.rotation.empty() && n.rotation.size() != 4)
-            return Status::error(name + ": nodes[" + itos(i) + "].rotation: needs 4 numbers, has " + itos(n.rotation.size()));
-        if (!n.scale.empty() && n.scale.size() != 3)
-            return Status::error(name + ": nodes[" + itos(i) + "].scale: needs 3 numbers, has " + itos(n.scale.size()));
-        if (n.translation.size() == 3) std::copy(n.translation.begin(), n.translation.end(), c.translation.begin());
-        if (n.rotation.size() == 4) std::copy(n.rotation.begin(), n.rotation.end(), c.rotation.begin());
-        if (n.scale.size() == 3) std::copy(n.scale.begin(), n.scale.end(), c.scale.begin());
+        // glTF 2.0 5.25: translation and scale are 3 numbers, rotation 4; absent keeps the identity.
+        auto trs = [&](const std::vector<double>& from, auto& to, const char* field) -> Status {
+            if (from.empty()) return {};
+            if (from.size() != to.size())
+                return Status::error(name + ": nodes[" + itos(i) + "]." + field + ": needs " + itos(to.size()) + " numbers, has " + itos(from.size()));
+            std::copy(from.begin(), from.end(), to.begin());
+            return {};
+        };
+        if (Status s = trs(n.translation, c.translation, "translation"); !s) return s;
+        if (Status s = trs(n.rotation, c.rotation, "rotation"); !s) return s;
+        if (Status s = trs(n.scale, c.scale, "scale"); !s) return s;
         for (double v : c.matrix) if (!std::isfinite(v)) return Status::error(name + ": nodes[" + itos(i) + "].matrix: not finite");
         for (double v : c.translation) if (!std::isfinite(v)) return Status::error(name + ": nodes[" + itos(i) + "].translation: not finite");
         for (double v : c.rotation) if (!std::isfinite(v)) return Status::error(name + ": nodes[" + itos(i) + "].rotation: not finite");
