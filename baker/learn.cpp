@@ -77,8 +77,8 @@ struct Cancelled {};
 // per-trial intercept: at equal volume a subject's trials differ only by their type; per-trial
 // intercepts gave 30% larger angles to synth's directions). Components 1-2: an orthonormal
 // basis of span(c, d), ordered by variance within it; 3..M: the principal directions of the
-// coefficients off that plane. The rest of the pipeline (eq. 7 per trial, types, bins, eq. 8)
-// runs on the rotated components.
+// coefficients off that plane. Eq. 7 is then refitted on the rotated coefficients; the types
+// (from predicted shapes, which a rotation within the span leaves as they are) are kept.
 struct PlaneResult {
     bool rotated = false;
     PlaneReport report;
@@ -104,7 +104,7 @@ PlaneResult chest_stomach_plane(const std::vector<double>& v, const std::vector<
     {
         // Centred per subject over its used scans (the coefficients are centred per subject:
         // with the regressors centred the same way, their mean over those scans drops out).
-        std::map<uint32_t, std::array<double, 3>> acc;
+        std::vector<std::array<double, 3>> acc(*std::max_element(subject_of.begin(), subject_of.end()) + 1, {0, 0, 0});
         for (Eigen::Index i = 0; i < N; ++i)
             if (in[i]) {
                 auto& a = acc[subject_of[i]];
@@ -471,50 +471,62 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
         std::vector<double> grad(F * 9), x0(V * 3), x1(V * 3);
         TorsoRegions torso;
         torso.init(mesh);
-        // Eq. 7 and the type of every trial on the current components (coef, G).
-        auto fit_trials = [&] {
         rep.trials.assign(T, TrialReport{});
+        std::vector<bool> has_line(T, false);
+        // Eq. 7 on the current components (coef): every trial's line in v per coefficient.
+        auto fit_lines = [&] {
+            for (size_t t = 0; t < T; ++t) {
+                TrialReport& tr = rep.trials[t];
+                const uint32_t j = trial_keys[t].first;
+                tr.subject = subject_names[j];
+                tr.trial = trial_keys[t].second;
+                tr.sex = subject_sex[j];
+                tr.scans = (uint32_t)trial_scans[t].size();
+                std::vector<double> tv;
+                for (uint32_t i : trial_scans[t]) tv.push_back(v[i]);
+                tr.v_min = (float)*std::min_element(tv.begin(), tv.end());
+                tr.v_max = (float)*std::max_element(tv.begin(), tv.end());
+                tr.w.assign(2 * M, 0.f);
+                if (tr.scans < opt.min_scans_per_trial) {
+                    tr.note = "fewer than " + std::to_string(opt.min_scans_per_trial) + " scans";
+                    continue;
+                }
+                std::vector<double> Y(tr.scans * M);
+                for (size_t k = 0; k < tr.scans; ++k)
+                    for (uint32_t m = 0; m < M; ++m) Y[k * M + m] = coef[trial_scans[t][k] * M + m];
+                bool ok = true;
+                for (uint32_t m = 0; m < M && ok; ++m) {
+                    double c0 = 0, c1 = 0;
+                    ok = (tr.v_max - tr.v_min) > 0.01f && fit_line(tv, &Y[m], M, c0, c1);
+                    tr.w[m] = (float)c0;
+                    tr.w[M + m] = (float)c1;
+                }
+                if (!ok) {
+                    tr.note = "no volume spread (max - min <= 0.01 L)";
+                    continue;
+                }
+                {
+                    double ss = 0, sr = 0, mean = 0;
+                    for (size_t k = 0; k < tr.scans; ++k) mean += Y[k * M];
+                    mean /= tr.scans;
+                    for (size_t k = 0; k < tr.scans; ++k) {
+                        const double pred = tr.w[0] + tr.w[M] * tv[k];
+                        ss += (Y[k * M] - mean) * (Y[k * M] - mean);
+                        sr += (Y[k * M] - pred) * (Y[k * M] - pred);
+                    }
+                    tr.r2_first = ss > 0 ? (float)(1 - sr / ss) : 0.f;
+                }
+                has_line[t] = true;
+            }
+        };
+        fit_lines();
+        // The type of every trial with a line (section 6.2).
         for (size_t t = 0; t < T; ++t) {
+            if (!has_line[t]) continue;
             TrialReport& tr = rep.trials[t];
             const uint32_t j = trial_keys[t].first;
-            tr.subject = subject_names[j];
-            tr.trial = trial_keys[t].second;
-            tr.sex = subject_sex[j];
-            tr.scans = (uint32_t)trial_scans[t].size();
             std::vector<double> tv;
             for (uint32_t i : trial_scans[t]) tv.push_back(v[i]);
-            tr.v_min = (float)*std::min_element(tv.begin(), tv.end());
-            tr.v_max = (float)*std::max_element(tv.begin(), tv.end());
-            tr.w.assign(2 * M, 0.f);
-            if (tr.scans < opt.min_scans_per_trial) {
-                tr.note = "fewer than " + std::to_string(opt.min_scans_per_trial) + " scans";
-                continue;
-            }
-            std::vector<double> Y(tr.scans * M);
-            for (size_t k = 0; k < tr.scans; ++k)
-                for (uint32_t m = 0; m < M; ++m) Y[k * M + m] = coef[trial_scans[t][k] * M + m];
-            bool ok = true;
-            for (uint32_t m = 0; m < M && ok; ++m) {
-                double c0 = 0, c1 = 0;
-                ok = (tr.v_max - tr.v_min) > 0.01f && fit_line(tv, &Y[m], M, c0, c1);
-                tr.w[m] = (float)c0;
-                tr.w[M + m] = (float)c1;
-            }
-            if (!ok) {
-                tr.note = "no volume spread (max - min <= 0.01 L)";
-                continue;
-            }
-            {
-                double ss = 0, sr = 0, mean = 0;
-                for (size_t k = 0; k < tr.scans; ++k) mean += Y[k * M];
-                mean /= tr.scans;
-                for (size_t k = 0; k < tr.scans; ++k) {
-                    const double pred = tr.w[0] + tr.w[M] * tv[k];
-                    ss += (Y[k * M] - mean) * (Y[k * M] - mean);
-                    sr += (Y[k * M] - pred) * (Y[k * M] - pred);
-                }
-                tr.r2_first = ss > 0 ? (float)(1 - sr / ss) : 0.f;
-            }
             // Section 6.2: the trial's predicted shapes at its maximum inhale and at its maximum
             // exhale, each with the trial's own breathing pose (a line in v per pose coordinate,
             // like eq. 7), through the same Poisson solve; the type is the chest share of the
@@ -569,13 +581,13 @@ Status learn_model(ScanSource& source, const LearnOptions& opt, const Progress& 
             tr.bin = std::min<uint32_t>(opt.type_bins - 1, (uint32_t)std::floor(tr.type * opt.type_bins));
             tr.used = true;
         }
-        };
-        fit_trials();
         if (opt.chest_stomach_plane && M >= 2) {
             // ---- Components 1-2: the chest and stomach directions (docs/learn.md) ----
             PlaneResult pr = chest_stomach_plane(v, trial_scans, rep.trials, subject_of, M, trace, coef, G);
             rep.plane = pr.report;
-            if (pr.rotated) fit_trials();
+            // A rotation within the span: the lines are refitted on the rotated coefficients; the
+            // predicted shapes, hence the types, are those already found.
+            if (pr.rotated) fit_lines();
             else rep.warnings.push_back("components 1-2 are the plain principal components: " + pr.report.note);
         }
         uint32_t used_trials = 0;

@@ -251,12 +251,12 @@ DirectionAngles direction_angles(const Learned& l) {
     return a;
 }
 
-// Issue 4's target. learn fits components 1-2 to the chest and stomach directions (docs/learn.md,
-// "Components 1-2"): plain PCA gives 31 deg on the 8-subject corpus (42 in the gradient domain),
-// because the held full inhales and exhales
-// (up to 3 L) scale the subjects' small differences of the deep-breath direction above the
-// chest/stomach contrast (the skipped diagnostic case below).
-// One case for both direction targets (the larger corpus is synthesized and learned once per process).
+// Issue 4's targets, in one case (the larger corpus is synthesized and learned once per
+// process). learn rotates its principal components so that components 1-2 span the chest and
+// stomach directions (docs/learn.md, "Components 1-2"). Plain PCA on this corpus: 7.0 deg as
+// displacements, 11.9 deg in the gradient domain; on the 8-subject corpus 31 and 42 deg,
+// because the held full inhales and exhales (up to 3 L) scale the subjects' small differences of
+// the deep-breath direction above the chest/stomach contrast (the skipped diagnostic case below).
 TEST_CASE("synth corpus: the first two learned components span the generator's chest and stomach directions (principal angles <= 10 deg), "
           "the first lies within 10 deg of their plane") {
     const Learned& l = learned_plane();
