@@ -8,7 +8,7 @@ bash scripts/install-deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"${JOBS:-2}" --target pneuma_bench pneuma_bench_clip
 lscpu | grep -E 'Model name|^CPU\(s\)' || true
-g++ --version | head -n1
+g++ --version | sed -n 1p
 args=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_min_time=0.2 "$@")
 if [[ "${BENCH:-all}" != clip ]]; then build/bench/pneuma_bench "${args[@]}"; fi
 if [[ "${BENCH:-all}" != runtime ]]; then build/bench/pneuma_bench_clip "${args[@]}"; fi

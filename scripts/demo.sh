@@ -10,5 +10,8 @@ cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"${JOBS:-2}" --target pneuma_quickstart pneuma-bake pneuma_default_model
 mkdir -p out
 build/samples/pneuma_quickstart out
-build/baker/pneuma-bake info out/quickstart.pnb | head -n 40
+# The header as JSON, kept in a file: piping into `head` would end `info` with SIGPIPE (status 141)
+# under pipefail once head has its lines.
+build/baker/pneuma-bake info out/quickstart.pnb > out/quickstart.info.json
+sed -n '1,40p' out/quickstart.info.json
 build/baker/pneuma-bake demo --out out/demo
