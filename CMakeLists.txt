@@ -19,7 +19,13 @@ option(PNEUMA_BUILD_FUZZ "Build the libFuzzer harnesses (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
+
+if(EMSCRIPTEN)  # the WebAssembly build (emcmake): the runtime and the clip tools as .wasm modules, nothing else
+  include(PneumaWasmModules)
+  return()
+endif()
 include(PneumaVulkan)  # option PNEUMA_BUILD_VULKAN (default ON when Vulkan headers, glslc and volk are found)
+include(PneumaWasm)    # PNEUMA_BUILD_WASM (default AUTO: when emscripten and node are found): runtime + studio page in WebAssembly
 
 if(PNEUMA_SANITIZE)
   add_compile_options(-fsanitize=${PNEUMA_SANITIZE} -fno-omit-frame-pointer)

@@ -29,7 +29,7 @@ add_library(pneuma_baker STATIC baker.cpp clip_gltf.cpp
   shape_fitter.cpp breathscape.cpp learn.cpp training_report.cpp svg.cpp mesh_io.cpp corpus_dir.cpp
   tinygltf_impl.cpp gltf_import.cpp obj_import.cpp character_import.cpp joint_map.cpp
   gltf_export.cpp morph_targets.cpp preview.cpp
-  bake.cpp bake_geometry.cpp poisson.cpp synthetic_model.cpp learned_view.cpp bake_clip.cpp demo.cpp)
+  bake.cpp bake_geometry.cpp poisson.cpp synthetic_model.cpp learned_view.cpp bake_clip.cpp demo.cpp studio.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 # tinygltf is compiled here (tinygltf_impl.cpp) with Draco decoding, not Debian's libtinygltf
 # (built without Draco); Draco is the shared library (the static one carries its own tinygltf,
@@ -40,7 +40,7 @@ target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
 add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp
   tool/cmd_synth.cpp tool/cmd_render.cpp tool/cmd_learn.cpp tool/cmd_reconstruct.cpp
-  tool/cmd_preview.cpp tool/cmd_bake.cpp tool/cmd_demo.cpp)
+  tool/cmd_preview.cpp tool/cmd_bake.cpp tool/cmd_demo.cpp tool/cmd_studio.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

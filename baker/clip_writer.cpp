@@ -32,6 +32,44 @@ double median(std::vector<double> x) {
     return x[x.size() / 2];
 }
 
+// The curves and header of a clip whose v is relative to the rest (mean) shape (procedural and
+// keyed clips): the volume curve, the share curve when s varies by more than half its tolerance
+// (else the constant default_share), and the rate and tidal volume measured from the events, as
+// an importer would measure them. `what` prefixes errors.
+Status fit_rest_mean_curves(std::span<const double> v, std::span<const double> s, double rate_hz, const ClipFitOptions& fit,
+                            const std::vector<pn_clip_event>& events, const std::string& what, RawClip& out) {
+    if (Status st = fit_curve(v, rate_hz, fit.tolerance_l, out.volume); !st) return Status::error(what + "volume " + st.message());
+    const auto [smin, smax] = std::minmax_element(s.begin(), s.end());
+    if (!s.empty() && *smax - *smin > 0.5 * fit.share_tolerance) {
+        if (Status st = fit_curve(s, rate_hz, fit.share_tolerance, out.share); !st)
+            return Status::error(what + "chest share " + st.message());
+        out.has_share = true;
+    }
+    const size_t n = v.size();
+    auto level_at = [&](float t) { return v[std::min(n - 1, (size_t)std::llround(t * rate_hz))]; };
+    std::vector<double> inh, vts;
+    double last_inhale_v = NAN;
+    for (const pn_clip_event& e : events) {
+        if (e.kind == PN_EVENT_INHALE) inh.push_back(e.time_s), last_inhale_v = level_at(e.time_s);
+        if (e.kind == PN_EVENT_EXHALE && std::isfinite(last_inhale_v)) vts.push_back(level_at(e.time_s) - last_inhale_v);
+    }
+    pn_clip_info& i = out.info;
+    i.duration_s = (float)((double)(n - 1) / rate_hz);
+    i.v_zero = PN_CLIP_ZERO_REST_MEAN;
+    i.rest_level_l = 0.f;
+    i.source_rate_hz = (float)rate_hz;
+    i.breath_rate_bpm = inh.size() >= 2 ? (float)(60.0 * (inh.size() - 1) / (inh.back() - inh.front())) : 0.f;
+    i.tidal_volume_l = (float)median(vts);
+    i.tolerance_l = (float)fit.tolerance_l;
+    i.max_error_l = (float)out.volume.max_error;
+    i.share_tolerance = out.has_share ? (float)fit.share_tolerance : 0.f;
+    i.share_max_error = out.has_share ? (float)out.share.max_error : 0.f;
+    i.default_share = (float)std::clamp(s.empty() ? (double)fit.default_share : s.front(), 0.0, 1.0);
+    for (const pn_clip_event& e : events)
+        if (e.time_s < i.duration_s) out.events.push_back(e);
+    return {};
+}
+
 Status check_curve(const CurveFit& c, const char* what, float duration) {
     const std::string w = std::string("clip ") + what + " curve: ";
     if (c.header.control_count < 4 || c.q.size() != c.header.control_count)
@@ -181,38 +219,8 @@ Status bake_breath(const BreathBakeOptions& o, RawClip& out) {
         s[k] = fs;
     }
     std::stable_sort(events.begin(), events.end(), [](const pn_clip_event& a, const pn_clip_event& b) { return a.time_s < b.time_s; });
-    const double duration = (double)(n - 1) / o.rate_hz;
-    auto level_at = [&](float t) { return v[std::min(n - 1, (size_t)std::llround(t * o.rate_hz))]; };
-
-    if (Status st = fit_curve(v, o.rate_hz, o.fit.tolerance_l, out.volume); !st) return Status::error("breath: volume " + st.message());
-    const auto [smin, smax] = std::minmax_element(s.begin(), s.end());
-    if (*smax - *smin > 0.5 * o.fit.share_tolerance) {
-        if (Status st = fit_curve(s, o.rate_hz, o.fit.share_tolerance, out.share); !st)
-            return Status::error("breath: chest share " + st.message());
-        out.has_share = true;
-    }
-    // Rate and tidal volume from the events, as an importer would measure them.
-    std::vector<double> inh, vts;
-    double last_inhale_v = NAN;
-    for (const pn_clip_event& e : events) {
-        if (e.kind == PN_EVENT_INHALE) inh.push_back(e.time_s), last_inhale_v = level_at(e.time_s);
-        if (e.kind == PN_EVENT_EXHALE && std::isfinite(last_inhale_v)) vts.push_back(level_at(e.time_s) - last_inhale_v);
-    }
-    pn_clip_info& i = out.info;
-    i.duration_s = (float)duration;
-    i.flags = PN_CLIP_FLAG_PROCEDURAL;
-    i.v_zero = PN_CLIP_ZERO_REST_MEAN;
-    i.rest_level_l = 0.f;
-    i.source_rate_hz = (float)o.rate_hz;
-    i.breath_rate_bpm = inh.size() >= 2 ? (float)(60.0 * (inh.size() - 1) / (inh.back() - inh.front())) : 0.f;
-    i.tidal_volume_l = (float)median(vts);
-    i.tolerance_l = (float)o.fit.tolerance_l;
-    i.max_error_l = (float)out.volume.max_error;
-    i.share_tolerance = out.has_share ? (float)o.fit.share_tolerance : 0.f;
-    i.share_max_error = out.has_share ? (float)out.share.max_error : 0.f;
-    i.default_share = (float)std::clamp(s.front(), 0.0, 1.0);
-    for (const pn_clip_event& e : events)
-        if (e.time_s < i.duration_s) out.events.push_back(e);
+    if (Status st = fit_rest_mean_curves(v, s, o.rate_hz, o.fit, events, "breath: ", out); !st) return st;
+    out.info.flags = PN_CLIP_FLAG_PROCEDURAL;
 
     const pn_breath_params& p = o.params;
     nlohmann::json m;
@@ -242,6 +250,38 @@ Status bake_breath(const BreathBakeOptions& o, RawClip& out) {
                    {"phrases", p.phrase_count},
                    {"rest_level_l", p.rest_level_l}};
     m["tolerance_l"] = o.fit.tolerance_l;
+    out.metadata_json = m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    return {};
+}
+
+Status build_clip_from_samples(const SampledTrajectory& t, const ClipFitOptions& options, RawClip& out) {
+    out = RawClip{};
+    const std::string what = t.source + ": ";
+    const size_t n = t.volume_l.size();
+    if (n < 2) return Status::error(what + "need at least 2 volume samples, got " + std::to_string(n));
+    if (!(t.rate_hz >= 1 && t.rate_hz <= 10000)) return Status::error(what + "sample rate must be 1..10000 Hz, got " + std::to_string(t.rate_hz));
+    if (!t.share.empty() && t.share.size() != n)
+        return Status::error(what + std::to_string(t.share.size()) + " chest share samples for " + std::to_string(n) +
+                             " volume samples (give one per volume sample, or none)");
+    for (size_t k = 0; k < t.share.size(); ++k)
+        if (!(t.share[k] >= 0 && t.share[k] <= 1))
+            return Status::error(what + "chest share sample " + std::to_string(k) + " is " + std::to_string(t.share[k]) + ", outside [0, 1]");
+    const double duration = (double)(n - 1) / t.rate_hz;
+    if (duration > 86400) return Status::error(what + "longer than a day");
+    for (size_t e = 0; e < t.events.size(); ++e)
+        if (!(t.events[e].time_s >= 0 && t.events[e].time_s <= duration) || (e && t.events[e].time_s < t.events[e - 1].time_s) ||
+            t.events[e].kind >= PN_EVENT_KIND_COUNT)
+            return Status::error(what + "event " + std::to_string(e) + " is out of order, outside [0, duration] or of an unknown kind");
+    if (Status st = fit_rest_mean_curves(t.volume_l, t.share, t.rate_hz, options, t.events, what, out); !st) return st;
+    out.info.flags = t.loopable ? PN_CLIP_FLAG_LOOPABLE : 0u;
+    nlohmann::json m;
+    m["generator"] = t.generator;
+    m["source"] = t.source;
+    m["sample_rate_hz"] = t.rate_hz;
+    m["v_zero"] = "rest_mean";
+    m["units"] = {{"volume", "L"}, {"time", "s"}};
+    m["tolerance_l"] = options.tolerance_l;
+    if (out.has_share) m["share_tolerance"] = options.share_tolerance;
     out.metadata_json = m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     return {};
 }

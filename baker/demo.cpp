@@ -18,6 +18,7 @@
 #include "pneuma/baker/mesh_io.hpp"
 #include "pneuma/baker/model_file.hpp"
 #include "pneuma/baker/shape_space.hpp"
+#include "pneuma/baker/studio.hpp"
 #include "pneuma/baker/synth_corpus.hpp"
 #include "pneuma/baker/training_report.hpp"
 #include "pneuma/clip.h"
@@ -118,6 +119,50 @@ static Status clear_own_subdirectory(const std::string& path, std::initializer_l
     fs::remove_all(path, ec);
     if (ec) return Status::error("demo: cannot replace " + path + ": " + ec.message());
     return {};
+}
+
+// The breath studio in DIR/studio, on the studio character (baked here onto the demo's model) or
+// on the default body. Returns what it shows ("" when it was not written: a missing page or a
+// failed bake is a note, not a failure of the demo).
+static std::string write_demo_studio(const DemoOptions& o, const BreathingModelView& view, const Progress& progress,
+                              const std::function<void(const std::string&)>& tell, DemoResult& out) {
+    const std::string dir = o.out;
+    if (o.studio_page_dir.empty() || !fs::is_regular_file(o.studio_page_dir + "/pneuma_runtime.wasm")) {
+        out.notes.push_back("no breath studio: its WebAssembly page is not built (" +
+                            (o.studio_page_dir.empty() ? std::string("no page folder") : o.studio_page_dir) +
+                            "; configure with -DPNEUMA_BUILD_WASM=ON, which needs emscripten)");
+        return "";
+    }
+    StudioOptions so;
+    so.page_dir = o.studio_page_dir;
+    so.out = dir + "/studio";
+    so.three_path = "../node_modules/three";  // scripts/demo-view.sh installs three into the demo folder
+    so.clip = dir + "/breath.pnc";
+    so.asset = dir + "/default.pnb";
+    so.character = dir + "/default.obj";
+    if (!o.studio_character.empty()) {
+        tell("baking onto the studio character " + o.studio_character);
+        BakeOutputs outs;
+        outs.pnb = dir + "/studio_character.pnb";
+        Stage st{&progress, 0.95f, 0.99f, "bake"};
+        BakeResult res;
+        if (Status s = bake_to_files(view, o.studio_character, ImportOptions{}, BakeOptions{}, outs, st.progress(), res); !s) {
+            out.notes.push_back("studio: the bake onto " + o.studio_character + " failed (" + s.message() + "); the studio shows the default body");
+        } else {
+            so.asset = outs.pnb;
+            so.character = o.studio_character;
+            out.written.push_back("studio_character.pnb");
+        }
+    }
+    StudioResult sr;
+    if (Status s = write_studio(so, sr); !s) {
+        out.notes.push_back(s.message());
+        return "";
+    }
+    for (const std::string& n : sr.notes) out.notes.push_back("studio: " + n);
+    out.written.push_back("studio/");
+    tell("  breath studio in studio/ (" + std::to_string(sr.written.size()) + " files)");
+    return so.character == o.studio_character ? fs::path(so.character).filename().string() : "the default body";
 }
 
 Status run_demo(const DemoOptions& o, const std::function<void(const std::string&)>& say, const Progress& progress,
@@ -301,7 +346,10 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         report_texts.push_back(res.report.text());
     }
 
-    // 5. The page.
+    // 5. The breath studio.
+    const std::string studio = write_demo_studio(o, view, progress, tell, out);
+
+    // 6. The page.
     tell("writing index.html");
     std::string h;
     h += "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Pneuma demo</title>\n"
@@ -324,6 +372,11 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
          "<script type=\"importmap\">{\"imports\": {\"three\": \"./node_modules/three/build/three.module.js\", "
          "\"three/addons/\": \"./node_modules/three/examples/jsm/\"}}</script>\n"
          "<script type=\"module\" src=\"view.js\"></script>\n";
+    if (!studio.empty())
+        h += "<h2>Breath studio</h2>\n<p><a id=\"studio-link\" href=\"studio/index.html\">Open the breath studio</a>: edit the "
+             "breathing of " + svg::esc(studio) +
+             " on the runtime compiled to WebAssembly (sliders, keyframes, recordings, heat map, .pnc export; served by "
+             "<code>scripts/demo-view.sh " + svg::esc(dir) + "</code>, like the 3D view).</p>\n";
     h += "<h2>Heat maps at maximum inhale</h2>\n<p>|delta| per vertex, chest breathing (s = 1) and stomach breathing (s = 0), on both bodies (the paper's figures 2 and 13).</p>\n";
     for (const Body& b : bodies) {
         h += "<h3>" + svg::esc(b.label) + "</h3><div class=\"row\">";

@@ -12,7 +12,13 @@ target_compile_options(pneuma_runtime PRIVATE -fno-exceptions -fno-rtti -Wall -W
 set_source_files_properties(kernels_scalar.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-vectorize;-ffp-contract=off")
 
 if(NOT PNEUMA_NO_SIMD)
-  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  if(EMSCRIPTEN)  # WebAssembly (runtime/wasm): SIMD128 chosen at build time, see kernels_wasm_simd128.cpp
+    if(PNEUMA_WASM_SIMD128)
+      target_sources(pneuma_runtime PRIVATE kernels_wasm_simd128.cpp)
+      set_source_files_properties(kernels_wasm_simd128.cpp PROPERTIES COMPILE_OPTIONS "-msimd128")
+      target_compile_definitions(pneuma_runtime PRIVATE PNEUMA_HAVE_WASM_SIMD128)
+    endif()
+  elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
     target_sources(pneuma_runtime PRIVATE kernels_sse2.cpp kernels_avx2.cpp kernels_avx512.cpp)
     set_source_files_properties(kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
     # Only this file may contain AVX-512 code; it runs after run-time detection (cpu.cpp).

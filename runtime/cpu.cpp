@@ -2,6 +2,7 @@
 #include "internal.h"
 
 #include <atomic>
+#include <initializer_list>
 
 namespace pneuma::detail {
 namespace {
@@ -26,6 +27,9 @@ const Kernels* kernels_for(pn_isa isa) {
 #if defined(PNEUMA_HAVE_NEON)
         case PN_ISA_NEON: return &kNeonKernels;
 #endif
+#if defined(PNEUMA_HAVE_WASM_SIMD128)
+        case PN_ISA_WASM_SIMD128: return &kWasmSimd128Kernels;  // a module with it only runs where SIMD128 does
+#endif
         default: return nullptr;
     }
 }
@@ -34,7 +38,7 @@ const Kernels* detect() {
 #if defined(PNEUMA_HAVE_AVX2)
     __builtin_cpu_init();  // may run before the constructors that normally do this
 #endif
-    for (pn_isa isa : {PN_ISA_AVX512, PN_ISA_AVX2, PN_ISA_NEON, PN_ISA_SSE2})
+    for (pn_isa isa : {PN_ISA_AVX512, PN_ISA_AVX2, PN_ISA_NEON, PN_ISA_WASM_SIMD128, PN_ISA_SSE2})
         if (const Kernels* k = kernels_for(isa)) return k;
     return &kScalarKernels;
 }
@@ -78,6 +82,7 @@ const char* pn_isa_name(pn_isa isa) {
         case PN_ISA_AVX2: return "avx2+fma";
         case PN_ISA_NEON: return "neon";
         case PN_ISA_AVX512: return "avx512";
+        case PN_ISA_WASM_SIMD128: return "wasm_simd128";
         case PN_ISA_AUTO: return "auto";
     }
     return "unknown";

@@ -73,6 +73,9 @@ extern const Kernels kAvx512Kernels;
 #if defined(PNEUMA_HAVE_NEON)
 extern const Kernels kNeonKernels;
 #endif
+#if defined(PNEUMA_HAVE_WASM_SIMD128)
+extern const Kernels kWasmSimd128Kernels;
+#endif
 
 const Kernels& active_kernels();
 

@@ -1,6 +1,6 @@
 // The evaluation kernels, written once over a small per-ISA vector interface (Ops) and
-// instantiated in kernels_scalar.cpp, kernels_sse2.cpp, kernels_avx2.cpp and kernels_neon.cpp,
-// each compiled with its own target flags. Ops provides: V (vector type), W (lanes),
+// instantiated in kernels_scalar.cpp, kernels_sse2.cpp, kernels_avx2.cpp, kernels_neon.cpp and
+// kernels_wasm_simd128.cpp, each compiled with its own target flags. Ops provides: V (vector type), W (lanes),
 // zero(), set1(float), load_f32(const float*), load_i16(const int16_t*) (converted to float),
 // madd(a, b, c) = a * b + c, store(float*, V), and store3(out, x, y, z, rest): 4 slots of
 // SoA x/y/z interleaved into 12 packed floats at out (plus 12 packed rest floats when rest

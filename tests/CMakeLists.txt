@@ -16,8 +16,9 @@ doctest_discover_tests(pneuma_tests TEST_PREFIX "runtime: ")
 
 # Tool and baker tests.
 if(PNEUMA_BUILD_BAKER)
-  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp)
-  target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker doctest::doctest)
+  find_package(nlohmann_json 3.11 CONFIG REQUIRED)
+  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp test_studio.cpp)
+  target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker nlohmann_json::nlohmann_json doctest::doctest)
   target_compile_definitions(pneuma_tool_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
@@ -115,8 +116,14 @@ if(PNEUMA_BUILD_BAKER)
   set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
   # The demo's output, made once (a fixture) for the page checks below: build/tests/demo/.
   set(_demo_dir ${CMAKE_CURRENT_BINARY_DIR}/demo)
+  # The breath studio (studio/, with PNEUMA_BUILD_WASM) on CesiumMan and its walk when the shared data is there.
+  set(_studio_character ${PROJECT_SOURCE_DIR}/../shared/data/characters/CesiumMan.glb)
+  set(_demo_args)
+  if(EXISTS ${_studio_character})
+    set(_demo_args --studio-character ${_studio_character})
+  endif()
   add_test(NAME "demo: pneuma-bake demo writes the page (fixture for the demo checks)"
-           COMMAND pneuma-bake demo --quiet --out ${_demo_dir})
+           COMMAND pneuma-bake demo --quiet --out ${_demo_dir} ${_demo_args})
   set_tests_properties("demo: pneuma-bake demo writes the page (fixture for the demo checks)" PROPERTIES
     TIMEOUT 600 FIXTURES_REQUIRED body_template FIXTURES_SETUP demo_output
     ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
@@ -131,7 +138,22 @@ if(PNEUMA_BUILD_BAKER)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-browser.sh ${_demo_dir} ${CMAKE_BINARY_DIR}/npm-browser
                    ${CMAKE_CURRENT_BINARY_DIR}/demo_page.png)
   set_tests_properties("demo: the report page in chromium (3D view plays, images and plots present, screenshot)" PROPERTIES
-    SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output)
+    SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output RESOURCE_LOCK npm_browser)
+  # The breath studio the demo wrote, in chromium (tests/studio_browser_check.mjs): runtime deltas on
+  # the right vertices (against the native preview), chest-share slider, keyframe edit -> .pnc export
+  # played back natively, a recording through the page's importer, the walk, screenshots
+  # build/tests/studio_page.png and studio_heatmap.png. Under CI=true a missing chromium or npm fails.
+  if(PNEUMA_WASM_ENABLED)
+    set(_studio_recording ${PROJECT_SOURCE_DIR}/../shared/data/respiration/bio_eventrelated_100hz.csv)
+    if(NOT EXISTS ${_studio_recording})
+      set(_studio_recording "")
+    endif()
+    add_test(NAME "studio: the breath studio in chromium (deltas vs native preview, sliders, keyframes -> .pnc round trip, recording, walk, screenshots)"
+             COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-studio.sh ${_demo_dir} studio/index.html $<TARGET_FILE:pneuma-bake>
+                     ${CMAKE_BINARY_DIR}/npm-browser ${CMAKE_CURRENT_BINARY_DIR} ${_studio_recording})
+    set_tests_properties("studio: the breath studio in chromium (deltas vs native preview, sliders, keyframes -> .pnc round trip, recording, walk, screenshots)"
+      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output RESOURCE_LOCK npm_browser)
+  endif()
 endif()
 
 # The default model that ships with pneuma-bake (baker/CMakeLists.txt, learned at build time)
@@ -164,4 +186,33 @@ if(PNEUMA_BUILD_BAKER)
         TIMEOUT 900 FIXTURES_REQUIRED body_template ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
     endif()
   endif()
+endif()
+
+# The runtime on its WebAssembly build (PNEUMA_BUILD_WASM, cmake/PneumaWasm.cmake) under node:
+# a native program writes the inputs and the native scalar reference's results
+# (tests/wasm/make_wasm_fixtures.cpp), then tests/wasm/runtime_test.mjs drives the wasm module
+# through its ES-module wrapper. Without emscripten the test is skipped, and fails under CI=true.
+if(PNEUMA_WASM_ENABLED)
+  find_package(nlohmann_json 3.11 CONFIG REQUIRED)
+  add_executable(pneuma_wasm_fixtures wasm/make_wasm_fixtures.cpp)
+  target_link_libraries(pneuma_wasm_fixtures PRIVATE pneuma::runtime pneuma::baker_core nlohmann_json::nlohmann_json)
+  target_compile_definitions(pneuma_wasm_fixtures PRIVATE PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  set(_wasm_fix ${CMAKE_CURRENT_BINARY_DIR}/wasm_fixtures)
+  set(_recording ${PROJECT_SOURCE_DIR}/../shared/data/respiration/bio_eventrelated_100hz.csv)
+  if(NOT EXISTS ${_recording})
+    set(_recording "")
+  endif()
+  add_test(NAME "wasm: native fixtures for the node tests (assets, native scalar results, native clips)"
+           COMMAND pneuma_wasm_fixtures ${_wasm_fix} ${_recording})
+  set_tests_properties("wasm: native fixtures for the node tests (assets, native scalar results, native clips)" PROPERTIES
+    FIXTURES_SETUP wasm_fixtures)
+  add_test(NAME "wasm: the runtime's tests under node on the WebAssembly build (golden, vs native scalar, SIMD128, clips, bad assets, clip tools)"
+           COMMAND ${PNEUMA_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/wasm/runtime_test.mjs ${PNEUMA_STUDIO_DIR}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data ${_wasm_fix})
+  set_tests_properties("wasm: the runtime's tests under node on the WebAssembly build (golden, vs native scalar, SIMD128, clips, bad assets, clip tools)"
+    PROPERTIES FIXTURES_REQUIRED wasm_fixtures TIMEOUT 120)
+elseif(NOT PNEUMA_BUILD_WASM STREQUAL "OFF")
+  add_test(NAME "wasm: the runtime's tests under node on the WebAssembly build"
+           COMMAND sh -c "echo 'skipped: ${PNEUMA_WASM_MISSING}'; if [ \"$CI\" = true ]; then echo 'CI=true: the WebAssembly build is required'; exit 1; fi; exit 77")
+  set_tests_properties("wasm: the runtime's tests under node on the WebAssembly build" PROPERTIES SKIP_RETURN_CODE 77)
 endif()

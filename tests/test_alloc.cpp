@@ -19,7 +19,7 @@ TEST_CASE("per-frame calls allocate nothing") {
     std::vector<float> w(M), out(size_t(N) * 3), sparse(size_t(A) * 3), ca(size_t(A) * 3), cb(size_t(A) * 3),
         q(size_t(J) * 4), ws(size_t(64) * M), batch(size_t(64) * A * 3), batch_dense(size_t(8) * N * 3);
     for (uint32_t n = 0; n < 64; ++n) pn_weights(&a.baked, n / 63.f, 1.f, &ws[n * M], M);
-    for (pn_isa isa : {PN_ISA_SCALAR, PN_ISA_SSE2, PN_ISA_AVX2, PN_ISA_AVX512, PN_ISA_NEON}) {
+    for (pn_isa isa : {PN_ISA_SCALAR, PN_ISA_SSE2, PN_ISA_AVX2, PN_ISA_AVX512, PN_ISA_NEON, PN_ISA_WASM_SIMD128}) {
         if (pn_set_isa(isa) != PN_OK) continue;  // not in this build or not on this CPU
         const std::string isa_name = pn_isa_name(isa);
         CAPTURE(isa_name);

@@ -26,7 +26,7 @@ struct IsaGuard {
 
 std::vector<pn_isa> simd_isas() {
     std::vector<pn_isa> out;
-    for (pn_isa i : {PN_ISA_SSE2, PN_ISA_AVX2, PN_ISA_AVX512, PN_ISA_NEON})
+    for (pn_isa i : {PN_ISA_SSE2, PN_ISA_AVX2, PN_ISA_AVX512, PN_ISA_NEON, PN_ISA_WASM_SIMD128})
         if (pn_isa_supported(i)) out.push_back(i);
     return out;
 }

@@ -7,30 +7,22 @@
 #include "commands.hpp"
 #include "pneuma/baker/demo.hpp"
 #include "progress_bar.hpp"
+#include "share_path.hpp"
 
 namespace pneuma::tool {
-
-// The default learned model that ships with pneuma-bake: <prefix>/share/pneuma/default_model.pnml
-// for <prefix>/bin/pneuma-bake (installed) and <build>/baker/pneuma-bake (build tree); the
-// environment variable PNEUMA_DEFAULT_MODEL overrides it.
-static std::string default_model_path() {
-    if (const char* e = std::getenv("PNEUMA_DEFAULT_MODEL"); e && *e) return e;
-    std::error_code ec;
-    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    if (ec) return "share/pneuma/default_model.pnml";
-    return (exe.parent_path().parent_path() / "share" / "pneuma" / "default_model.pnml").string();
-}
 
 int cmd_demo(const Args& args) {
     const char* usage =
         "usage: pneuma-bake demo [--out DIR] [--model MODEL.pnml [--model-report DIR]] [--relearn] [--subjects N] [--seed S]\n"
-        "                        [--recording RSP.csv] [--quiet]\n"
+        "                        [--recording RSP.csv] [--studio-character C.glb] [--quiet]\n"
         "  --model: the learned model to bake (default: the default model that ships with pneuma-bake,\n"
         "  share/pneuma/default_model.pnml beside its bin/ folder, with its training report in\n"
         "  share/pneuma/default_model_report/); --relearn, --subjects or --seed: synthesise a corpus and\n"
         "  learn a model instead (6 subjects, seed 1 by default: the default model's settings)\n"
         "  --recording: a respiration belt CSV at 100 Hz for the clip (default: ../shared/data/respiration/\n"
-        "  bio_eventrelated_100hz.csv when present, else procedural rest breathing)";
+        "  bio_eventrelated_100hz.csv when present, else procedural rest breathing)\n"
+        "  --studio-character: the character the breath studio (studio/) shows, baked in the run (default:\n"
+        "  ../shared/data/characters/CesiumMan.glb when present, else the default body)";
     baker::DemoOptions o;
     bool quiet = false, recording_given = false, relearn = false, model_report_given = false;
     for (size_t i = 0; i < args.size(); ++i) {
@@ -45,6 +37,7 @@ int cmd_demo(const Args& args) {
         else if (a == "--recording" && i + 1 < args.size()) o.recording = args[++i], recording_given = true;
         else if (a == "--model" && i + 1 < args.size()) o.model = args[++i];
         else if (a == "--model-report" && i + 1 < args.size()) o.model_report = args[++i], model_report_given = true;
+        else if (a == "--studio-character" && i + 1 < args.size()) o.studio_character = args[++i];
         else if (a == "--relearn") relearn = true;
         else if (a == "--subjects" && value() && v >= 2 && v <= 200 && v == (int)v) o.subjects = (int)v, relearn = true;
         else if (a == "--seed" && value() && v >= 0 && v == (double)(uint64_t)v) o.seed = (uint64_t)v, relearn = true;
@@ -63,7 +56,8 @@ int cmd_demo(const Args& args) {
                 o.model_report = o.model + ".report";
         }
     } else if (!relearn) {
-        const std::string def = default_model_path();
+        // The default learned model that ships with pneuma-bake (PNEUMA_DEFAULT_MODEL overrides it).
+        const std::string def = share_path("PNEUMA_DEFAULT_MODEL", "default_model.pnml");
         if (std::filesystem::is_regular_file(def)) {
             o.model = def;
             o.model_report = std::filesystem::path(def).replace_extension().string() + "_report";
@@ -76,6 +70,13 @@ int cmd_demo(const Args& args) {
         const char* def = "../shared/data/respiration/bio_eventrelated_100hz.csv";
         if (std::filesystem::exists(def)) o.recording = def;
     }
+    // The breath studio: its page beside pneuma-bake (share/pneuma/studio) and CesiumMan walking
+    // when the shared data is there (else the default body).
+    o.studio_page_dir = share_path("PNEUMA_STUDIO_DIR", "studio");
+    if (!o.studio_character.empty() && !std::filesystem::is_regular_file(o.studio_character))
+        return fail("demo: --studio-character: cannot open '" + o.studio_character + "'");
+    if (o.studio_character.empty() && std::filesystem::exists("../shared/data/characters/CesiumMan.glb"))
+        o.studio_character = "../shared/data/characters/CesiumMan.glb";
     if (!missing_default.empty() && !quiet)
         std::printf("the default model is not built (no %s: build the target pneuma_default_model); learning one\n", missing_default.c_str());
     ProgressBar bar;

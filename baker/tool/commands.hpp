@@ -26,6 +26,7 @@ int cmd_reconstruct(const Args& args);
 int cmd_preview(const Args& args);
 int cmd_bake(const Args& args);
 int cmd_demo(const Args& args);
+int cmd_studio(const Args& args);
 
 // Prints "pneuma-bake: <message>" to stderr and returns exit code 1.
 int fail(const std::string& message);

@@ -29,6 +29,8 @@ const Command kCommands[] = {
      "preview --asset A --character C --out O", &cmd_preview},
     {"demo", "the whole pipeline: default model (or synth + learn), bake onto two bodies, clip, GLB, HTML report",
      "demo [--out DIR]", &cmd_demo},
+    {"studio", "the breath studio: edit a character's breathing in the browser (WebAssembly runtime)",
+     "studio --asset A --character C --out DIR", &cmd_studio},
 };
 
 void usage(FILE* f) {

@@ -193,6 +193,7 @@ typedef enum pn_isa {
     PN_ISA_AVX2 = 2, /* AVX2 + FMA */
     PN_ISA_NEON = 3,
     PN_ISA_AVX512 = 4, /* AVX-512 F + BW + VL (with FMA) */
+    PN_ISA_WASM_SIMD128 = 5, /* WebAssembly SIMD128 (wasm builds made with it: runtime/wasm) */
     PN_ISA_AUTO = 255
 } pn_isa;
 

@@ -147,6 +147,22 @@ struct BreathBakeOptions {
 };
 Status bake_breath(const BreathBakeOptions& options, RawClip& out);
 
+// A trajectory sampled uniformly, t_k = k / rate_hz (an animator's keyed curves: the studio
+// page's export): v in litres relative to the rest (mean) shape, optionally s(t), and events.
+struct SampledTrajectory {
+    double rate_hz = 100.0;
+    std::vector<double> volume_l;       // at least 2 samples; duration = (count - 1) / rate_hz
+    std::vector<double> share;          // chest share in [0, 1], one per volume sample, or empty (default_share)
+    std::vector<pn_clip_event> events;  // sorted, inside [0, duration]
+    bool loopable = false;              // the curves end where they start (PN_CLIP_FLAG_LOOPABLE)
+    std::string source = "trajectory";  // labels errors and the metadata
+    std::string generator = "pneuma::baker::build_clip_from_samples";
+};
+// Fits the samples' curves (v_zero rest mean, rest_level_l 0) within `options`' tolerances and
+// fills the clip header (rate and tidal volume from the events) and metadata. Errors name the
+// sample or event at fault.
+Status build_clip_from_samples(const SampledTrajectory& trajectory, const ClipFitOptions& options, RawClip& out);
+
 // Samples a .pnc at `rate_hz` from 0 to its duration and writes CSV lines
 // "time_s,volume_l,chest_share" (volume in the file's convention, see pn_clip_info.v_zero).
 Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, double rate_hz, std::string& csv);

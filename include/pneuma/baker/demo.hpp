@@ -2,7 +2,7 @@
 // the default learned model (or synth a small corpus -> learn: .pnml + training report) -> bake onto the default body and
 // a second, clearly different shape-space body (.pnb, GLB with morph targets and a breathing
 // animation, heat maps, bake reports) -> a breath clip (procedural, or the real recording
-// when given) -> an HTML page (index.html) that shows all of it.
+// when given) -> an HTML page (index.html) that shows all of it, and the breath studio (studio/).
 #pragma once
 
 #include <cstdint>
@@ -26,6 +26,10 @@ struct DemoOptions {
     // (`pneuma-bake learn --report`), copied into out/model_report for the page. pneuma-bake
     // demo passes the default model that ships with it (docs/default-model.md).
     std::string model, model_report;
+    // The breath studio (studio/, studio.hpp): the page folder (share/pneuma/studio; empty or not
+    // built: no studio, with a note) and the character it shows, baked here (a glTF/GLB, e.g.
+    // CesiumMan with its walk; empty: the default body's GLB).
+    std::string studio_page_dir, studio_character;
 };
 
 struct DemoResult {

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The breath studio in a real browser (tests/studio_browser_check.mjs): Debian's chromium driven by
+# playwright-core from npm, as scripts/check-browser.sh does for the demo page (same NPM_DIR).
+# Serves ROOT, opens PAGE (the studio's index.html, relative to ROOT), checks the page (see the
+# .mjs), and writes SHOT_DIR/studio_page.png and studio_heatmap.png.
+# usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]
+# Exits 77 (CTest SKIP) when chromium, node or npm are missing and cannot be installed, except
+# under CI=true, where that is a failure (exit 1).
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+root="${1:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
+page="${2:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
+bake="${3:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
+npm_dir="${4:-$here/build/npm-browser}"
+shots="${5:-$here/build/tests}"
+recording="${6:-}"
+skip() {
+  echo "skipped: $*"
+  if [ "${CI:-}" = true ]; then echo "CI=true: the browser check is required"; exit 1; fi
+  exit 77
+}
+[ -f "$root/$page" ] || { echo "check-studio: $root/$page not found (pneuma-bake studio ... --out DIR writes it)"; exit 1; }
+if [ ! -x /usr/bin/chromium ]; then
+  SUDO=""
+  [[ $(id -u) -ne 0 ]] && SUDO=sudo
+  echo "check-studio: installing Debian's chromium"
+  if ! { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends chromium; } >/tmp/pneuma-chromium-install.log 2>&1; then
+    skip "/usr/bin/chromium is missing and apt-get install chromium failed, see /tmp/pneuma-chromium-install.log"
+  fi
+fi
+command -v node >/dev/null && command -v npm >/dev/null || skip "node and npm are needed (apt-get install nodejs npm)"
+if [ ! -f "$npm_dir/node_modules/playwright-core/package.json" ] || [ ! -f "$npm_dir/node_modules/three/build/three.module.js" ]; then
+  mkdir -p "$npm_dir"
+  npm install --prefix "$npm_dir" --no-save --no-audit --no-fund three@0.160 playwright-core@1.57 >"$npm_dir/install.log" 2>&1 ||
+    skip "npm install three playwright-core failed (offline?), see $npm_dir/install.log"
+fi
+mkdir -p "$shots"
+# ES modules resolve 'playwright-core' from node_modules beside the script.
+cp "$here/tests/studio_browser_check.mjs" "$npm_dir/"
+exec node "$npm_dir/studio_browser_check.mjs" "$root" "$page" "$npm_dir" "$bake" "$shots" $recording
