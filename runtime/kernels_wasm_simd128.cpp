@@ -15,7 +15,15 @@ struct WasmSimd128Ops {
     static V zero() { return wasm_f32x4_splat(0.f); }
     static V set1(float x) { return wasm_f32x4_splat(x); }
     static V load_f32(const float* p) { return wasm_v128_load(p); }
-    static V load_i16(const int16_t* p) { return wasm_f32x4_convert_i32x4(wasm_i32x4_load16x4(p)); }
+    // int16 -> float without f32x4.convert: clang 14 folds sext + convert into a convert of <4 x i16>,
+    // which the wasm backend scalarises into 4 extract_lane + f32.convert + replace_lane (the
+    // kernel then ran slower than scalar). The bits of 1.5 * 2^23 plus a sign-extended integer i
+    // (|i| < 2^22) are the float 1.5 * 2^23 + i, so one integer add and one float subtract give
+    // float(i) exactly, and stay two vector instructions.
+    static V load_i16(const int16_t* p) {
+        const V i = wasm_i32x4_load16x4(p);
+        return wasm_f32x4_sub(wasm_i32x4_add(i, wasm_i32x4_const_splat(0x4B400000)), wasm_f32x4_const_splat(12582912.f));
+    }
     static V madd(V a, V b, V c) { return wasm_f32x4_add(wasm_f32x4_mul(a, b), c); }
     static void store(float* p, V v) { wasm_v128_store(p, v); }
     // x = [x0..x3], y, z -> [x0 y0 z0 x1] [y1 z1 x2 y2] [z2 x3 y3 z3]; shuffle lanes 0-3 pick from

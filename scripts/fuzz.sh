@@ -12,10 +12,10 @@ ALL=(fuzz_pnb fuzz_pnc fuzz_pnml fuzz_clip_csv fuzz_corpus fuzz_ply fuzz_obj fuz
 HARNESSES=("${ALL[@]}"); [ $# -eq 0 ] || HARNESSES=("$@")
 bash scripts/install-deps.sh
 # The baker is on (the mesh, corpus and glTF readers live there); the tool, tests, benches,
-# samples and Vulkan are off, and only the harnesses are built.
+# samples, Vulkan and WebAssembly are off, and only the harnesses are built.
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
   -DPNEUMA_BUILD_FUZZ=ON -DPNEUMA_BUILD_BAKER=ON -DPNEUMA_BUILD_TESTS=OFF -DPNEUMA_BUILD_BENCH=OFF \
-  -DPNEUMA_BUILD_SAMPLES=OFF -DPNEUMA_BUILD_VULKAN=OFF >/dev/null
+  -DPNEUMA_BUILD_SAMPLES=OFF -DPNEUMA_BUILD_VULKAN=OFF -DPNEUMA_BUILD_WASM=OFF >/dev/null
 cmake --build build-fuzz -j"${JOBS:-2}" --target "${HARNESSES[@]}"
 mkdir -p build-fuzz/findings build-fuzz/logs
 S=tests/fuzz/seeds

@@ -6,7 +6,8 @@ pkgs=(build-essential cmake ninja-build pkg-config clang libclang-rt-14-dev
       libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libdraco-dev draco doctest-dev libbenchmark-dev
       libeigen3-dev libvulkan-dev glslc glslang-tools spirv-tools mesa-vulkan-drivers vulkan-tools
       vulkan-validationlayers libvulkan-volk-dev python3
-      chromium)  # the report page's browser test (scripts/check-browser.sh, playwright-core from npm)
+      chromium   # the report page's and the studio's browser tests (scripts/check-browser.sh, check-studio.sh)
+      emscripten)  # the WebAssembly runtime and studio (PNEUMA_BUILD_WASM; pulls node-acorn)
 if [[ "${1:-}" == "--cross" ]]; then pkgs+=(g++-aarch64-linux-gnu qemu-user-static); fi
 # node + npm for the Khronos glTF Validator test (scripts/validate-gltf.sh); a node that already
 # brings its own npm (e.g. NodeSource's nodejs) is kept as it is.

@@ -3,6 +3,8 @@
 # PNEUMA_NO_SIMD build, ASan + UBSan, TSan on the threaded tests, a clang build, the AArch64
 # NEON build under qemu, the benchmark's smoke run, every libFuzzer harness for 60 s, and last
 # the full suite (its CTest summary closes the log).
+# The WebAssembly build and its node and chromium tests run in the Release build and suite only
+# (the other builds pass -DPNEUMA_BUILD_WASM=OFF: they would only repeat them).
 # STAGES="fuzz asan" runs only the named stages (build consumer nosimd asan tsan clang
 # defaultmodel neon bench fuzz suite; consumer, bench and suite need build, defaultmodel build
 # and clang); unset runs them all.
@@ -30,28 +32,28 @@ fi
 if want nosimd; then
   step "PNEUMA_NO_SIMD: scalar kernels only"
   cmake -S . -B build-nosimd -G Ninja -DCMAKE_BUILD_TYPE=Release -DPNEUMA_NO_SIMD=ON \
-    -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
+    -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF -DPNEUMA_BUILD_WASM=OFF >/dev/null
   cmake --build build-nosimd -j"$JOBS"
   (cd build-nosimd && ctest -j"$JOBS" --output-on-failure)
 fi
 if want asan; then
   step "ASan + UBSan"
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=address,undefined \
-    -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_DEFAULT_MODEL=OFF >/dev/null
+    -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_DEFAULT_MODEL=OFF -DPNEUMA_BUILD_WASM=OFF >/dev/null
   cmake --build build-asan -j"$JOBS"
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure)
 fi
 if want tsan; then
   step "TSan: the threaded runtime tests"
   cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=thread \
-    -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF >/dev/null
+    -DPNEUMA_BUILD_BAKER=OFF -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_SAMPLES=OFF -DPNEUMA_BUILD_WASM=OFF >/dev/null
   cmake --build build-tsan -j"$JOBS" --target pneuma_tests
   TSAN_OPTIONS=halt_on_error=1 build-tsan/tests/pneuma_tests -tc="*threads*"
 fi
 if want clang; then
   step "clang build"
   cmake -S . -B build-clang -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-    -DPNEUMA_BUILD_BENCH=OFF >/dev/null
+    -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_WASM=OFF >/dev/null
   cmake --build build-clang -j"$JOBS"
   # The docs' heavy commands run in the Release suite; under clang they would only repeat it.
   (cd build-clang && ctest -j"$JOBS" --output-on-failure -E "commands in README.md and docs/\*.md run as written")

@@ -197,7 +197,7 @@ export class CharacterView {
     this.controls.update();
     this.key.position.copy(target).addScaledVector(forward, height).addScaledVector(side, height * 0.7).addScaledVector(up, height * 1.2);
     this.fill.position.copy(target).addScaledVector(forward, -height).addScaledVector(side, -height).addScaledVector(up, height * 0.4);
-    const floor = new THREE.Mesh(new THREE.CircleGeometry(height * 0.45, 64),
+    const floor = new THREE.Mesh(new THREE.CircleGeometry(height * 0.3, 64),
                                  new THREE.MeshStandardMaterial({color: 0xc4c8d0, roughness: 0.95}));
     floor.quaternion.setFromUnitVectors(new THREE.Vector3(0, 0, 1), up);
     floor.position.copy(target).addScaledVector(up, feet - target.dot(up) - height * 0.002);

@@ -227,6 +227,11 @@ int main(int argc, char** argv) {
     j["pose"] = pose_case(w);
     j["npc"] = npc_cases(w, std::string(PNEUMA_TEST_DATA) + "/golden_clip_v1.pnc");
     j["clip_tools"] = clip_tool_cases(w, argc > 2 ? argv[2] : "");
+    {  // the README benchmark's character (10,000 vertices, 20 bases, 35% moving) for bench/wasm_bench.mjs
+        pneuma_test::Asset a;
+        if (!pneuma_test::build(a, pb::SyntheticAssetOptions{})) w.ok = false;
+        else w.bytes("bench_10k.pnb", a.bytes.span());
+    }
     w.text("fixtures.json", j.dump(1));
     if (!w.ok) return 1;
     std::printf("wrote the wasm test fixtures into %s\n", w.dir.c_str());
