@@ -212,7 +212,8 @@ if(PNEUMA_WASM_ENABLED)
   set_tests_properties("wasm: the runtime's tests under node on the WebAssembly build (golden, vs native scalar, SIMD128, clips, bad assets, clip tools)"
     PROPERTIES FIXTURES_REQUIRED wasm_fixtures TIMEOUT 120)
 elseif(NOT PNEUMA_BUILD_WASM STREQUAL "OFF")
+  string(REPLACE "'" "" _why "${PNEUMA_WASM_MISSING}")
   add_test(NAME "wasm: the runtime's tests under node on the WebAssembly build"
-           COMMAND sh -c "echo 'skipped: ${PNEUMA_WASM_MISSING}'; if [ \"$CI\" = true ]; then echo 'CI=true: the WebAssembly build is required'; exit 1; fi; exit 77")
+           COMMAND sh -c "echo 'skipped: ${_why}'; if [ \"$CI\" = true ]; then echo 'CI=true: the WebAssembly build is required'; exit 1; fi; exit 77")
   set_tests_properties("wasm: the runtime's tests under node on the WebAssembly build" PROPERTIES SKIP_RETURN_CODE 77)
 endif()

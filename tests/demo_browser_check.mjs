@@ -7,6 +7,7 @@
 //   - the WebGL canvas shows the character (pixels other than the background colour);
 //   - every <img> decoded (naturalWidth > 0), the heat maps, the clip plot, the model's figures
 //     and one calibrated weight plot (figure 12) per baked body are on the page;
+//   - the breath studio, when the demo wrote one, is linked from the page;
 // and saves a full-page screenshot PNG at SCREENSHOT and one of the 3D view beside it (_view.png).
 // usage: node demo_browser_check.mjs DEMO_DIR NPM_DIR SCREENSHOT.png   (run from NPM_DIR, which
 // holds playwright-core and three)
@@ -131,6 +132,12 @@ for (const gl of glFlagSets) {
     const perCharacter = imgs.filter(i => i.cls === 'character-weights' && i.ok).length;
     console.log(`calibrated weight plots (figure 12 per baked body): ${perCharacter}`);
     if (perCharacter < 2) fail('expected a calibrated weight plot for each of the 2 baked bodies, found ' + perCharacter);
+    // The breath studio (studio/, when the WebAssembly build made one) is linked from the page.
+    if (await exists(join(demoDir, 'studio', 'index.html'))) {
+      const href = await page.evaluate(() => { const a = document.getElementById('studio-link'); return a ? a.getAttribute('href') : null; });
+      console.log(`breath studio link: ${href}`);
+      if (href !== 'studio/index.html') fail('the page does not link the breath studio it wrote (studio/index.html)');
+    }
     await page.screenshot({path: shot, fullPage: true});
     const viewShot = shot.replace(/\.png$/, '') + '_view.png';
     await page.locator('#view').screenshot({path: viewShot});

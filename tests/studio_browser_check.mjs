@@ -14,6 +14,7 @@
 //     runtime, `pneuma-bake clip --sample`) by the drag and nowhere else, undo brings the first
 //     export back byte for byte, and the export (also through the page's button, a download)
 //     plays back natively equal to the page's own v(t), s(t) within the clip's stated tolerances;
+//   - the exported .pnc loads back through the file input and plays what the native runtime samples;
 //   - double-click adds a key, Delete removes it;
 //   - a recording (CSV) loaded through the file input plays what the native importer makes of it;
 //   - the character's own animation runs while it breathes: joint transforms change over time,
@@ -237,6 +238,20 @@ for (const gl of glFlagSets) {
                   `|s| <= ${es.toFixed(5)} (tolerance ${stol || 'none: constant share'})`);
       check(ev <= tol, 'the native playback of the export leaves the page\'s v(t) by more than the clip\'s tolerance');
       check(es <= (stol || 1e-6), 'the native playback of the export leaves the page\'s s(t) by more than the clip\'s tolerance');
+    }
+
+    // ---- The exported .pnc loads back through the file input and plays as the native runtime does
+    {
+      await page.locator('#file').setInputFiles(file);
+      await page.waitForFunction(() => window.pneumaStudio.state().source === 'clip', null, {timeout: 20000});
+      const N = await nativeSamples(downloaded, 'reload.pnc', 20);
+      const st = await studio(() => window.pneumaStudio.state());
+      const vs = await studio(ts => window.pneumaStudio.trajectory(ts), N.map(r => r[0]));
+      let e = 0;
+      N.forEach((r, i) => { if (r[0] < st.duration - 1e-6) e = Math.max(e, Math.abs(r[1] - vs[i][0]), Math.abs(r[2] - vs[i][1])); });
+      console.log(`the export loaded as a .pnc: ${st.duration.toFixed(2)} s, plays the native samples within ${e.toExponential(2)}`);
+      check(e <= 1e-5, 'the reloaded .pnc does not play what the native runtime samples');
+      await page.locator('input[name=source][value=keys]').check();
     }
 
     // ---- Add and delete keys ---------------------------------------------------------------
