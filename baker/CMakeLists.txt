@@ -38,10 +38,13 @@ target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core Threads::Threads dr
   PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm PkgConfig::STB)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
-add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp
+# Its command line is CLI11's (header-only): subcommands, --help per subcommand, typed options
+# with defaults and checks.
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(pneuma-bake tool/main.cpp tool/command_line.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp
   tool/cmd_synth.cpp tool/cmd_render.cpp tool/cmd_learn.cpp tool/cmd_reconstruct.cpp
   tool/cmd_preview.cpp tool/cmd_bake.cpp tool/cmd_demo.cpp)
-target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
+target_link_libraries(pneuma-bake PRIVATE pneuma::baker CLI11::CLI11)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The default learned model that ships with pneuma-bake (17.7 MB, too big to commit): learned at

@@ -5,7 +5,7 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config clang libclang-rt-14-dev
       libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libdraco-dev draco doctest-dev libbenchmark-dev
       libeigen3-dev libvulkan-dev glslc glslang-tools spirv-tools mesa-vulkan-drivers vulkan-tools
-      vulkan-validationlayers libvulkan-volk-dev python3
+      vulkan-validationlayers libvulkan-volk-dev libcli11-dev python3
       chromium)  # the report page's browser test (scripts/check-browser.sh, playwright-core from npm)
 if [[ "${1:-}" == "--cross" ]]; then pkgs+=(g++-aarch64-linux-gnu qemu-user-static); fi
 # node + npm for the Khronos glTF Validator test (scripts/validate-gltf.sh); a node that already

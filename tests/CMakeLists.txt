@@ -14,14 +14,17 @@ if(PNEUMA_NO_SIMD)
 endif()
 doctest_discover_tests(pneuma_tests TEST_PREFIX "runtime: ")
 
-# Tool and baker tests.
+# Tool and baker tests. Every glTF / GLB they make pneuma-bake (or its library) write goes through
+# the Khronos glTF Validator where it is written (gltf_validator.hpp: scripts/validate-gltf.sh,
+# npm gltf-validator installed into build/npm on first use).
+set(_gltf_validator PNEUMA_VALIDATE_GLTF="${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh" PNEUMA_NPM_DIR="${CMAKE_BINARY_DIR}/npm")
 if(PNEUMA_BUILD_BAKER)
   add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp)
   target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker doctest::doctest)
   target_compile_definitions(pneuma_tool_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator})
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
 
@@ -34,7 +37,7 @@ if(PNEUMA_BUILD_BAKER)
   target_compile_definitions(pneuma_body_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator})
   add_dependencies(pneuma_body_tests pneuma-bake)
   # The template is cached on disk for the test processes (CTest runs each case in its own
   # process): a setup test builds it once, every relink of the test binary clears it.
@@ -68,7 +71,7 @@ if(PNEUMA_BUILD_BAKER)
   # new one, never a partial one); docs/reliability.md. Small and fast.
   add_executable(pneuma_input_tests main.cpp test_input_limits.cpp test_reliability.cpp)
   target_link_libraries(pneuma_input_tests PRIVATE pneuma_corpus_fixture nlohmann_json::nlohmann_json doctest::doctest)
-  target_compile_definitions(pneuma_input_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+  target_compile_definitions(pneuma_input_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator})
   add_dependencies(pneuma_input_tests pneuma-bake)
   doctest_discover_tests(pneuma_input_tests TEST_PREFIX "input: ")
 endif()
@@ -107,12 +110,7 @@ if(PNEUMA_BUILD_VULKAN)
   add_subdirectory(vulkan)
 endif()
 
-# glTF output through the Khronos glTF Validator (installed with npm by the script; skipped
-# when node/npm are missing or offline).
 if(PNEUMA_BUILD_BAKER)
-  add_test(NAME "tool: glTF output passes the Khronos glTF Validator"
-           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh $<TARGET_FILE:pneuma_tool_tests> ${CMAKE_BINARY_DIR}/npm)
-  set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
   # The demo's output, made once (a fixture) for the page checks below: build/tests/demo/.
   set(_demo_dir ${CMAKE_CURRENT_BINARY_DIR}/demo)
   add_test(NAME "demo: pneuma-bake demo writes the page (fixture for the demo checks)"
@@ -145,15 +143,20 @@ if(PNEUMA_BUILD_BAKER AND PNEUMA_BUILD_DEFAULT_MODEL)
 endif()
 
 # Every pneuma-bake command shown in README.md and docs/*.md: options checked against the
-# tool's usage, and run for real where the test can prepare the inputs in seconds; a second test
-# runs the heavy ones (synth, render, learn, demo).
+# tool's own `COMMAND --help`, and run for real where the test can prepare the inputs in seconds
+# (the GLBs they write through the glTF Validator); a second test runs the heavy ones (synth,
+# render, learn, demo).
 if(PNEUMA_BUILD_BAKER)
   find_package(Python3 COMPONENTS Interpreter)
+  if(NOT Python3_Interpreter_FOUND AND "$ENV{CI}" STREQUAL "true")
+    message(FATAL_ERROR "python3 not found: the docs tests would be left out (CI=true, where a skip is a failure)")
+  endif()
   if(Python3_Interpreter_FOUND)
     add_test(NAME "docs: every pneuma-bake command in README.md and docs/*.md"
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py $<TARGET_FILE:pneuma-bake>
                      ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands)
-    set_tests_properties("docs: every pneuma-bake command in README.md and docs/*.md" PROPERTIES TIMEOUT 120)
+    set_tests_properties("docs: every pneuma-bake command in README.md and docs/*.md" PROPERTIES TIMEOUT 120
+      ENVIRONMENT "PNEUMA_NPM_DIR=${CMAKE_BINARY_DIR}/npm")
     # The synth / render / learn / demo commands of the docs, run for real (about 2 min in Release;
     # not in sanitizer builds, where they would take ten times that).
     if(NOT PNEUMA_SANITIZE)
@@ -161,7 +164,8 @@ if(PNEUMA_BUILD_BAKER)
                COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py $<TARGET_FILE:pneuma-bake>
                        ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands_heavy --heavy)
       set_tests_properties("docs: the synth, render, learn and demo commands in README.md and docs/*.md run as written" PROPERTIES
-        TIMEOUT 900 FIXTURES_REQUIRED body_template ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
+        TIMEOUT 900 FIXTURES_REQUIRED body_template
+        ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache};PNEUMA_NPM_DIR=${CMAKE_BINARY_DIR}/npm")
     endif()
   endif()
 endif()

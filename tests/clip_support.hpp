@@ -37,7 +37,7 @@ inline bool procedural_clip(ClipAsset& a, pn_breath_state state, float seconds, 
     return load_clip(a);
 }
 
-// Path of the shared data folder when it exists (tests skip otherwise).
+// Path of the shared data folder when it exists, else empty (tests skip otherwise: ci.hpp).
 inline std::string shared_data(const std::string& rel) {
     const std::string p = std::string(PNEUMA_SHARED_DATA) + "/" + rel;
     struct stat st {};

@@ -5,11 +5,14 @@ Usage: doc_commands.py PNEUMA_BAKE SOURCE_DIR WORK_DIR [--heavy]
 
 Commands are taken from ```sh (or unlabelled) fenced blocks and from 4-space indented blocks; a trailing
 backslash joins lines, a ` # ` starts a comment. Each command gets two checks:
-  1. options: the tool's usage text for that command (printed on a bad argument) names the
-     command and every --option the doc line uses, so a renamed or removed option fails here;
+  1. options: the tool's own `pneuma-bake COMMAND --help` (CLI11's parser, one line per option)
+     must exit 0 and list every --option the doc line uses, so a renamed or removed option fails
+     here; and docs/artists.md must name every option `pneuma-bake bake --help` lists;
   2. run: commands whose inputs the test can prepare in seconds are run for real, in order, in
      WORK_DIR (prepared inputs: a spirometer flow CSV, the golden model, a character reconstructed
-     from it, a procedural clip). They must exit 0 and write the files they name with --out.
+     from it, a procedural clip). They must exit 0 and write the files they name with --out, and
+     every glTF / GLB they write must pass the Khronos glTF Validator (scripts/validate-gltf.sh;
+     where node/npm are missing or offline that is a skip, and under CI=true a failure).
 Commands that need a learned corpus or the full body template (synth, render, learn, demo)
 take minutes: by default they get the options check only; with --heavy (a separate CTest test, not
 run in sanitizer builds) only they are run, each in a fresh folder of its own, with the inputs they
@@ -27,6 +30,39 @@ import sys
 import time
 
 HEAVY = {"synth", "render", "learn", "demo"}
+
+
+def help_options(exe, name, cwd):
+    """(exit code, help text, the set of --options that `pneuma-bake NAME --help` lists)."""
+    r = subprocess.run([exe, name, "--help"], cwd=cwd, capture_output=True, text=True, timeout=60)
+    names = set()
+    for line in r.stdout.split("\n"):
+        m = re.match(r"^  (?:-\w,)?(--[\w-]+)", line)
+        if m:
+            names.add(m.group(1))
+    return r.returncode, r.stdout + r.stderr, names
+
+
+def validate_gltf(src, files, failures, where):
+    """Runs the Khronos glTF Validator on `files`; an error is a failure. A validator that
+    cannot run (exit 77) is a skip, and under CI=true a failure (scripts/skip.sh)."""
+    if not files:
+        return 0
+    cmd = ["bash", os.path.join(src, "scripts", "validate-gltf.sh")]
+    if os.environ.get("PNEUMA_NPM_DIR"):
+        cmd += ["--npm-dir", os.environ["PNEUMA_NPM_DIR"]]
+    r = subprocess.run(cmd + sorted(files), capture_output=True, text=True, timeout=300)
+    out = (r.stdout + r.stderr).strip()
+    print(out)
+    if r.returncode == 77:
+        print(f"glTF validation skipped ({where}): {out}")
+    elif r.returncode != 0:
+        failures.append(f"{where}: the glTF Validator failed ({r.returncode}):\n{out}")
+    return len(files)
+
+
+def gltf_files(root):
+    return [os.path.join(d, f) for d, _, fs in os.walk(root) for f in fs if f.endswith((".glb", ".gltf"))]
 
 
 def extract(path):
@@ -100,7 +136,7 @@ def write_belts_csv(path):
             f.write(f"{t:.2f},{2.0 + 0.8 * math.sin(ph):.4f},{1.5 + 0.4 * math.sin(ph - 0.2):.4f}\n")
 
 
-def run_heavy(exe, work, commands):
+def run_heavy(exe, src, work, commands):
     """Runs the synth / render / learn / demo commands of the docs, each in its own folder."""
     def tool(args, cwd, timeout=900):
         return subprocess.run([exe] + args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
@@ -121,6 +157,7 @@ def run_heavy(exe, work, commands):
     inputs = {"CORPUS": "small_corpus", "CORPUS_DIR": "small_corpus", "corpus": "small_corpus",
               "my_body.glb": "body.glb", "my_model.pnml": "small_model.pnml"}
     failures, ran = [], 0
+    validated = validate_gltf(src, gltf_files(work), failures, "the prepared body.glb (bake --gltf)")
     for n, (where, words) in enumerate(commands):
         cwd = os.path.join(work, f"cmd{n:02d}")
         os.makedirs(cwd)
@@ -138,8 +175,9 @@ def run_heavy(exe, work, commands):
         for o in outs:
             if not os.path.exists(os.path.join(cwd, o)):
                 failures.append(f"{where}: did not write {o}: {' '.join(words)}")
+        validated += validate_gltf(src, gltf_files(cwd), failures, where)
         shutil.rmtree(cwd, ignore_errors=True)  # paper-scale corpora are hundreds of MB
-    print(f"doc commands (heavy): {ran} run, {len(failures)} failures")
+    print(f"doc commands (heavy): {ran} run, {validated} glTF files validated, {len(failures)} failures")
     for f in failures:
         print("FAIL " + f)
     return 1 if failures or ran == 0 else 0
@@ -161,7 +199,7 @@ def main():
                 synopsis = "[" in cmd or any("|" in w for w in words)
                 if len(words) >= 2 and words[1] in HEAVY and not synopsis:
                     commands.append((f"{os.path.relpath(doc, src)}:{line}", words))
-        return run_heavy(exe, work, commands)
+        return run_heavy(exe, src, work, commands)
 
     def tool(args, check=True):
         r = subprocess.run([exe] + args, cwd=work, capture_output=True, text=True, timeout=120)
@@ -180,6 +218,7 @@ def main():
     substitute = {"hero.glb": "hero.obj"}  # the doc's character, reconstructed from the golden model
 
     failures, ran, checked = [], 0, 0
+    helps = {}
     for doc in docs:
         for line, cmd in extract(doc):
             where = f"{os.path.relpath(doc, src)}:{line}"
@@ -192,16 +231,17 @@ def main():
                 failures.append(f"{where}: no command: {cmd}")
                 continue
             name = words[1]
-            # 1. Options: the usage text names the command and every option used.
-            r = tool([name, "--pneuma-doc-check", "x"], check=False)
-            usage = r.stderr + r.stdout
+            # 1. Options: `pneuma-bake NAME --help` lists every option used.
+            if name not in helps:
+                helps[name] = help_options(exe, name, work)
+            code, text, options = helps[name]
             checked += 1
-            if r.returncode == 0 or "unknown command" in usage:
-                failures.append(f"{where}: '{name}' is not a pneuma-bake command: {cmd}")
+            if code != 0 or "unknown command" in text:
+                failures.append(f"{where}: '{name}' is not a pneuma-bake command (--help: exit {code}): {cmd}")
                 continue
             for w in words[2:]:
-                if w.startswith("--") and not re.search(re.escape(w) + r"(?![\w-])", usage):
-                    failures.append(f"{where}: option {w} is not in `pneuma-bake {name}`'s usage: {cmd}")
+                if w.startswith("--") and w.split("=", 1)[0] not in options:
+                    failures.append(f"{where}: option {w} is not in `pneuma-bake {name} --help`: {cmd}")
             synopsis = "[" in cmd or any("|" in w for w in words)
             if synopsis or name in HEAVY:
                 print(f"options  {where}: {cmd}")
@@ -217,7 +257,17 @@ def main():
             for i, w in enumerate(args[:-1]):
                 if w == "--out" and not os.path.exists(os.path.join(work, args[i + 1])):
                     failures.append(f"{where}: did not write {args[i + 1]}: {cmd}")
-    print(f"doc commands: {checked} options-checked, {ran} run, {len(failures)} failures")
+    # The technical artists' guide names every bake option.
+    code, text, options = help_options(exe, "bake", work)
+    guide = open(os.path.join(src, "docs", "artists.md"), encoding="utf-8").read()
+    if code != 0 or len(options) < 10:
+        failures.append(f"pneuma-bake bake --help: exit {code}, {len(options)} options:\n{text}")
+    for o in sorted(options - {"--help"}):
+        if not re.search(re.escape(o) + r"(?![\w-])", guide):
+            failures.append(f"docs/artists.md: the bake option {o} (pneuma-bake bake --help) is not described")
+    # Every glTF / GLB the run commands wrote, through the Khronos validator.
+    validated = validate_gltf(src, gltf_files(work), failures, "the doc commands' glTF output")
+    print(f"doc commands: {checked} options-checked, {ran} run, {validated} glTF files validated, {len(failures)} failures")
     for f in failures:
         print("FAIL " + f)
     return 1 if failures or checked == 0 else 0

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "pneuma/baker/bake.hpp"
+#include "gltf_validator.hpp"
 #include "tool_support.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/preview.hpp"
@@ -379,6 +380,7 @@ TEST_CASE("bake: deterministic bytes and safe writes") {
     REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r2));
     CHECK(a == read_all(out));
     CHECK(ga == read_all(glb));
+    pneuma_test::check_gltf_valid({glb});
     CHECK(a == r1.pnb);
     CHECK(r1.report.json() == r2.report.json());
     // A failing bake (not a humanoid: a flat sheet) leaves the existing outputs untouched.
@@ -465,18 +467,15 @@ TEST_CASE("bake: preview deforms the character exactly as the runtime") {
     fs::remove(obj), fs::remove(pnb), fs::remove(outp);
 }
 
-TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
+TEST_CASE("bake: real characters from ../shared/data (skipped when absent, a failure under CI=true)") {
     const fs::path data = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data";
     const fs::path root = data;
-    if (!fs::exists(root / "characters")) {
-        MESSAGE("skipped: ../shared/data is absent");
-        return;
-    }
+    if (!fs::exists(root / "characters")) return pneuma_test::skip("../shared/data is absent");
     const BreathingModelView m = make_synthetic_model();
     for (const char* name : {"characters/CesiumMan.glb", "characters/RiggedFigure.glb", "makehuman/3dobjs/base.obj"}) {
         const fs::path p = root / name;
         if (!fs::exists(p)) {
-            MESSAGE("skipped: " << p.string() << " is absent");
+            pneuma_test::skip(p.string() + " is absent");
             continue;
         }
         Character c;
@@ -507,6 +506,7 @@ TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
     }
     // Not a humanoid: a skinned cylinder.
     const fs::path cyl = root / "characters/RiggedSimple.glb";
+    if (!fs::exists(cyl)) pneuma_test::skip(cyl.string() + " is absent");
     if (fs::exists(cyl)) {
         Character c;
         REQUIRE(import_character(cyl.string(), {}, c));
@@ -519,11 +519,10 @@ TEST_CASE("bake: real characters from ../shared/data (skipped when absent)") {
 
 namespace {
 
-// Where the glTF tests write their files: PNEUMA_GLTF_OUT when set (the validator script collects
-// the files there), else a folder under the system temp directory; created if missing.
+// Where the glTF tests write their files (each is checked by the Khronos validator where it is
+// written): a folder under the system temp directory, created if missing.
 fs::path gltf_out_dir() {
-    const char* env = std::getenv("PNEUMA_GLTF_OUT");
-    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path() / "pneuma_bake_test_gltf";
+    const fs::path dir = fs::temp_directory_path() / "pneuma_bake_test_gltf";
     fs::create_directories(dir);
     return dir;
 }
@@ -571,6 +570,7 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         outs.clip = clip;
         BakeResult r;
         REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+        pneuma_test::check_gltf_valid({outs.gltf});
         Glb g;
         REQUIRE(parse_glb(read_all(outs.gltf), g));
         const auto& prim = g.json["meshes"][0]["primitives"][0];
@@ -609,6 +609,7 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         outs.clip = clip;
         BakeResult r;
         REQUIRE(bake_to_files(m, obj, {}, {}, outs, {}, r));
+        pneuma_test::check_gltf_valid({outs.gltf});  // the validator cannot look inside the Draco data
         Glb g;
         REQUIRE(parse_glb(read_all(outs.gltf), g));
         const auto& prim = g.json["meshes"][0]["primitives"][0];
@@ -650,6 +651,7 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         o.table = TableChoice::LinearV;
         BakeResult r;
         REQUIRE(bake_to_files(m, obj, {}, o, outs, {}, r));
+        pneuma_test::check_gltf_valid({outs.gltf});
         CHECK(r.report.table == "cubic_s_linear_v");
         const std::vector<uint8_t> text = read_all(outs.gltf);
         const auto j = nlohmann::json::parse(text.begin(), text.end());
@@ -662,6 +664,7 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         outs.pnb = (dir / "template_bicubic.pnb").string();
         outs.gltf = (dir / "template_collapsed_bicubic.gltf").string();
         REQUIRE(bake_to_files(m, obj, {}, ob, outs, {}, r));
+        pneuma_test::check_gltf_valid({outs.gltf});
         CHECK(r.report.table == "bicubic");
         const std::vector<uint8_t> text2 = read_all(outs.gltf);
         const auto j2 = nlohmann::json::parse(text2.begin(), text2.end());
@@ -670,12 +673,9 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         for (const std::string& n : r.report.notes) noted = noted || n.find("collapsed morph targets at s = 0.30") != std::string::npos;
         CHECK(noted);
     }
-    SUBCASE("a skinned real character keeps its hierarchy and skin (skipped without ../shared/data)") {
+    SUBCASE("a skinned real character keeps its hierarchy and skin (skipped without ../shared/data, a failure under CI=true)") {
         const fs::path src = fs::path(PNEUMA_TEST_DATA) / ".." / ".." / ".." / "shared" / "data" / "characters" / "CesiumMan.glb";
-        if (!fs::exists(src)) {
-            MESSAGE("skipped: CesiumMan.glb is absent");
-            return;
-        }
+        if (!fs::exists(src)) return pneuma_test::skip(src.string() + " is absent");
         BakeOutputs outs;
         outs.pnb = (dir / "cesium.pnb").string();
         outs.gltf = (dir / "cesium_breathing.glb").string();
@@ -696,6 +696,7 @@ TEST_CASE("bake: glTF output with morph targets and a breathing animation") {
         PreviewOptions po;
         po.v = 2.f;
         REQUIRE(preview_to_file(outs.pnb, src.string(), (dir / "cesium_preview.glb").string(), po));
+        pneuma_test::check_gltf_valid({outs.gltf, (dir / "cesium_preview.glb").string()});
     }
 }
 
@@ -764,6 +765,7 @@ TEST_CASE("bake: glTF output carries the character's materials, textures, sample
         outs.gltf_options.draco = std::string(name).find("draco") != std::string::npos;
         BakeResult r;
         REQUIRE(bake_to_files(m, src, {}, {}, outs, {}, r));
+        pneuma_test::check_gltf_valid({outs.gltf});
         Glb out;
         REQUIRE(parse_glb(read_all(outs.gltf), out));
         const auto& j = out.json;
@@ -805,7 +807,7 @@ TEST_CASE("bake: glTF output carries the character's materials, textures, sample
         REQUIRE(back.gltf_materials != nullptr);
     }
     // An external image file next to the source is read and embedded; a missing one keeps its
-    // uri (with a warning), written outside the validator's folder (it cannot resolve it).
+    // uri (with a warning); that output is not validated (the validator cannot resolve the uri).
     const std::string ext_png = (dir / "textured_albedo.png").string();
     REQUIRE(write_file_atomic(ext_png, png0));
     g["images"][0] = {{"name", "albedo"}, {"uri", "textured_albedo.png"}};
@@ -816,6 +818,7 @@ TEST_CASE("bake: glTF output carries the character's materials, textures, sample
     outs.gltf = (dir / "textured_external_breathing.glb").string();
     BakeResult r;
     REQUIRE(bake_to_files(m, src2, {}, {}, outs, {}, r));
+    pneuma_test::check_gltf_valid({outs.gltf});
     Glb out;
     REQUIRE(parse_glb(read_all(outs.gltf), out));
     const auto& im0 = out.json["images"][0];
@@ -1160,6 +1163,7 @@ TEST_CASE("pneuma-bake bake and preview on the command line") {
     CHECK(r.out.find("100%") != std::string::npos);  // progress bar on stderr
     CHECK(fs::exists(pnb));
     CHECK(fs::exists(glb));
+    pneuma_test::check_gltf_valid({glb});
     const std::vector<uint8_t> js = read_all(rep + ".json");
     const auto j = nlohmann::json::parse(js.begin(), js.end());
     CHECK(j["path"] == "transfer");
@@ -1178,6 +1182,7 @@ TEST_CASE("pneuma-bake bake and preview on the command line") {
     CHECK(r.out.find("\"basis_count\": 3") != std::string::npos);
     r = cli("preview --asset " + pnb + " --character " + obj + " --s 0.2 --v 2.5 --out " + posed);
     CHECK(r.code == 0);
+    pneuma_test::check_gltf_valid({posed});
     Character pc;
     REQUIRE(import_character(posed, {}, pc));
     CHECK(pc.vertex_count() == body.vertices.size() / 3);
@@ -1192,7 +1197,7 @@ TEST_CASE("pneuma-bake bake and preview on the command line") {
     r = cli("preview --asset " + pnb + " --character " + tmp_path("nope.obj") + " --out " + posed);
     CHECK(r.code == 1);
     r = cli("bake --model synthetic --frobnicate 1");
-    CHECK(r.code == 1);
+    CHECK(r.code == 2);  // a bad command line
     CHECK(r.out.find("unknown option --frobnicate") != std::string::npos);
     for (const std::string& f : {obj, pnb, glb, csv, rep + ".json", rep + ".txt", posed}) fs::remove(f);
 }
@@ -1228,8 +1233,7 @@ TEST_CASE("bake: glTF character with a body and a separate shirt primitive on an
     scene.character = &c;
     std::vector<uint8_t> bytes;
     REQUIRE(write_character_gltf(scene, {}, bytes));
-    const char* env = std::getenv("PNEUMA_GLTF_OUT");
-    const fs::path dir = env ? fs::path(env) : fs::temp_directory_path();
+    const fs::path dir = fs::temp_directory_path();
     const std::string in = (dir / "two_primitives.glb").string(), out = (dir / "two_primitives_breathing.glb").string();
     REQUIRE(write_file_atomic(in, bytes));
     Character back;
@@ -1245,6 +1249,7 @@ TEST_CASE("bake: glTF character with a body and a separate shirt primitive on an
     outs.gltf = out;
     BakeResult r;
     REQUIRE(bake_to_files(m, in, {}, {}, outs, {}, r));
+    pneuma_test::check_gltf_valid({in, out});
     check_semantics(r.report);
     Glb g;
     REQUIRE(parse_glb(read_all(out), g));
@@ -1265,8 +1270,7 @@ TEST_CASE("bake: glTF character with a body and a separate shirt primitive on an
     }
     MESSAGE("separate shirt primitive: max |shirt - body beneath| " << gap * 1e3 << " mm of " << mx * 1e3 << " mm");
     CHECK(gap < 0.25 * mx);
-    fs::remove(outs.pnb);
-    if (!env) fs::remove(in), fs::remove(out);
+    fs::remove(outs.pnb), fs::remove(in), fs::remove(out);
 }
 
 #include "clip_support.hpp"

@@ -4,11 +4,14 @@
 // clip_morph_weights, and bad requests fail naming the field without touching the model.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
 #include "../baker/tinygltf_include.hpp"
 
 #include "clip_support.hpp"
+#include "gltf_validator.hpp"
 #include "pneuma/baker/clip_gltf.hpp"
 #include "support.hpp"
 
@@ -39,8 +42,12 @@ tinygltf::Model triangle_model(int targets) {
         a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
         a.type = TINYGLTF_TYPE_VEC3;
         a.count = 3;
-        a.minValues = {0, 0, 0};
-        a.maxValues = {1, 1, 0};
+        a.minValues = {f[0], f[1], f[2]};  // the bounds of the data (the glTF Validator checks them)
+        a.maxValues = a.minValues;
+        for (size_t i = 0; i < f.size(); ++i) {
+            a.minValues[i % 3] = std::min(a.minValues[i % 3], (double)f[i]);
+            a.maxValues[i % 3] = std::max(a.maxValues[i % 3], (double)f[i]);
+        }
         m.accessors.push_back(a);
         return (int)m.accessors.size() - 1;
     };
@@ -110,6 +117,10 @@ TEST_CASE("a clip becomes a glTF animation with a weights channel, through a GLB
     const std::string bytes = glb.str();
     REQUIRE(bytes.size() > 12);
     CHECK(std::memcmp(bytes.data(), "glTF", 4) == 0);
+    const std::string file = (std::filesystem::temp_directory_path() / "pneuma_clip_animation.glb").string();
+    REQUIRE(pb::write_file_atomic(file, std::span<const uint8_t>((const uint8_t*)bytes.data(), bytes.size())));
+    pneuma_test::check_gltf_valid({file});
+    std::filesystem::remove(file);
     tinygltf::Model back;
     std::string err, warn;
     REQUIRE_MESSAGE(io.LoadBinaryFromMemory(&back, &err, &warn, (const unsigned char*)bytes.data(), (unsigned)bytes.size()),

@@ -9,6 +9,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "ci.hpp"
 #include "clip_support.hpp"
 
 using namespace pneuma_test;
@@ -405,11 +406,11 @@ TEST_CASE("real belt recordings: rate against an independent count, fit and comp
     for (const char* name : {"respiration/bio_eventrelated_100hz.csv", "respiration/bio_resting_5min_100hz.csv"}) {
         const std::string path = shared_data(name);
         if (path.empty()) {
-            MESSAGE("skipped: ../shared/data/" << std::string(name) << " is absent");
+            pneuma_test::skip("../shared/data/" + std::string(name) + " is absent");
             continue;
         }
         ++found;
         check_real_recording(path);
     }
-    if (!found) MESSAGE("skipped: no real respiration recording in ../shared/data/respiration");
+    if (!found) pneuma_test::skip("no real respiration recording in ../shared/data/respiration");
 }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "clip_support.hpp"
+#include "ci.hpp"
 #include "tool_support.hpp"
 
 namespace {
@@ -101,19 +102,23 @@ TEST_CASE("pneuma-bake clip imports a recording and round-trips through --sample
     CHECK(r.out.find(csv + ":4: column 2 ('flow (L/s)'): 'x' is not a number") != std::string::npos);
     std::ifstream after(pnc, std::ios::binary);
     CHECK(std::string((std::istreambuf_iterator<char>(after)), std::istreambuf_iterator<char>()) == old);
-    CHECK(run("clip " + csv).code == 1);
-    CHECK(run("clip " + csv + " --out x.pnc --bogus 1").out.find("unknown option --bogus") != std::string::npos);
-    CHECK(run("breath --state sleepy --out x.pnc").code == 1);
+    // Bad command lines: exit status 2, the message names the option.
+    r = run("clip " + csv);
+    CHECK(r.code == 2);
+    CHECK(r.out.find("--out is required") != std::string::npos);
+    r = run("clip " + csv + " --out x.pnc --bogus 1");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("--bogus") != std::string::npos);
+    r = run("breath --state sleepy --out x.pnc");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("--state: sleepy not in {rest,deep,exertion,panting,speech,sinusoid}") != std::string::npos);
     CHECK(run("clip --sample /nonexistent.pnc").out.find("cannot open") != std::string::npos);
     for (const std::string& f : {csv, pnc, back}) std::remove(f.c_str());
 }
 
 TEST_CASE("pneuma-bake clip on the real recording") {
     const std::string path = pneuma_test::shared_data("respiration/bio_eventrelated_100hz.csv");
-    if (path.empty()) {
-        MESSAGE("skipped: ../shared/data/respiration/bio_eventrelated_100hz.csv is absent");
-        return;
-    }
+    if (path.empty()) return pneuma_test::skip("../shared/data/respiration/bio_eventrelated_100hz.csv is absent");
     const std::string pnc = "pneuma_test_real.pnc";
     Run r = run("clip " + path + " --rate 100 --tolerance 0.01 --out " + pnc);
     REQUIRE(r.code == 0);

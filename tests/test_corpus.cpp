@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "ci.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/mesh_import.hpp"
 #include "pneuma/baker/pictures.hpp"
@@ -263,10 +264,7 @@ TEST_CASE("pictures: template, parts, regions, subjects and chest-versus-stomach
 
 TEST_CASE("any template: MakeHuman base.obj (body group) is imported, rigged, shaped and breathes") {
     const std::string path = std::string(PNEUMA_SHARED_DATA) + "/makehuman/3dobjs/base.obj";
-    if (!fs::exists(path)) {
-        MESSAGE("skipped: " << path << " not present (../shared/data is optional)");
-        return;
-    }
+    if (!fs::exists(path)) return pneuma_test::skip(path + " is absent (../shared/data is optional outside CI)");
     RiggedBody b;
     const Status s = import_template(path, TemplateImportOptions{}, b);
     REQUIRE_MESSAGE(s.ok(), s.message());

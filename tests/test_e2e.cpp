@@ -26,6 +26,7 @@
 #include "pneuma/baker/synth_corpus.hpp"
 #include "pneuma/baker/template_mesh.hpp"
 #include "pneuma/pneuma.h"
+#include "gltf_validator.hpp"
 
 using namespace pneuma::baker;
 namespace fs = std::filesystem;
@@ -204,6 +205,7 @@ TEST_CASE("pneuma-bake demo writes the assets, the GLB with its animation and th
     }
     CHECK(page.find("clip.svg") != std::string::npos);
     CHECK(page.find("default_breathing.glb") != std::string::npos);
+    pneuma_test::check_gltf_valid({dir + "/default_breathing.glb", dir + "/second_breathing.glb"});
     fs::remove_all(dir);
 }
 

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "corpus_fixture.hpp"
+#include "gltf_validator.hpp"
 #include "pneuma/baker/bake.hpp"
 #include "pneuma/baker/character.hpp"
 #include "pneuma/baker/corpus.hpp"
@@ -351,6 +352,7 @@ TEST_CASE("kill test: pneuma-bake bake killed at random points leaves the old as
     const Run first = run_tool(args(t / "slow.csv", "0.5"), t / "first.log");
     REQUIRE_MESSAGE(first.exit.code == 0, first.out);
     kill_test("bake", out, args(t / "deep.csv", "0.05"), {"body.pnb", "body.glb"}, 16, 4);
+    pneuma_test::check_gltf_valid({(out / "body.glb").string()});  // what the last, unkilled run wrote
 }
 
 TEST_CASE("output directories are never wiped: synth and learn and bake keep an unrelated file beside their outputs") {

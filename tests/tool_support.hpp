@@ -1,4 +1,4 @@
-// Runs the pneuma-bake tool (PNEUMA_BAKE_EXE) from a test: exit code and output.
+// Runs the pneuma-bake tool (PNEUMA_BAKE_EXE), or any command line, from a test: exit code and output.
 #pragma once
 
 #include <doctest/doctest.h>
@@ -15,10 +15,8 @@ struct ToolRun {
     std::string out;
 };
 
-// `args` go to the shell after the tool's path; stderr is merged into `out` unless merge_stderr
-// is false (then it is dropped).
-inline ToolRun run_tool(const std::string& args, bool merge_stderr = true) {
-    const std::string cmd = std::string(PNEUMA_BAKE_EXE) + " " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
+// Runs a shell command line: its exit status and its stdout.
+inline ToolRun run_shell(const std::string& cmd) {
     FILE* p = popen(cmd.c_str(), "r");
     REQUIRE(p);
     ToolRun r{0, {}};
@@ -28,6 +26,12 @@ inline ToolRun run_tool(const std::string& args, bool merge_stderr = true) {
     const int status = pclose(p);
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
+}
+
+// `args` go to the shell after the tool's path; stderr is merged into `out` unless merge_stderr
+// is false (then it is dropped).
+inline ToolRun run_tool(const std::string& args, bool merge_stderr = true) {
+    return run_shell(std::string(PNEUMA_BAKE_EXE) + " " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 }  // namespace pneuma_test

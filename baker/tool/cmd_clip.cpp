@@ -2,8 +2,6 @@
 // (--sample) print a clip as CSV.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <map>
 
 #include "commands.hpp"
 #include "pneuma/baker/clip.hpp"
@@ -12,154 +10,50 @@
 namespace pneuma::tool {
 namespace {
 
-const char* kUsage =
-    "usage: pneuma-bake clip RECORDING.csv --out BREATH.pnc [options]\n"
-    "       pneuma-bake clip --sample BREATH.pnc [--rate HZ] [--out FILE.csv]\n"
-    "options:\n"
-    "  --signal flow|volume|belt   what the signal column holds (default: from the header)\n"
-    "  --units L/s|L/min|mL/s|L|mL signal units (default: from the header, else detected)\n"
-    "  --time COL|none             time column by name or 1-based index (default: detected)\n"
-    "  --time-unit s|ms            unit of the time column (default s; ms when the header says so)\n"
-    "  --column COL                signal column (flow, volume or rib-cage belt)\n"
-    "  --abdomen COL               second belt (abdomen): also gives the chest share s(t)\n"
-    "  --rate HZ                   sample rate, instead of a time column\n"
-    "  --inspiration auto|positive|negative\n"
-    "  --lowpass HZ                zero-phase low-pass cutoff (default 12 Hz, belts 2 Hz)\n"
-    "  --drift auto|baseline|gas|none  drift correction (auto: gas for flow, baseline otherwise)\n"
-    "  --btps FACTOR|auto          BTPS factor (auto: from --temperature C, default 22, and --pressure mmHg, default 760)\n"
-    "  --tidal-volume L            belts: median tidal volume to scale to (default 0.5)\n"
-    "  --belt-ratio R              two belts: rib cage : abdomen weight (default 2)\n"
-    "  --tolerance L               volume curve fit tolerance in litres (default 0.01)\n"
-    "  --share-tolerance X         share curve fit tolerance (default 0.01)\n"
-    "  --hysteresis F --min-phase S --sigh-factor X   breath detection\n"
-    "  --no-trim                   keep partial breaths at both ends (the clip then does not loop seamlessly)";
+struct ClipArgs {
+    std::string input, sample_in, out, btps;
+    baker::ClipImportOptions opt;
+    baker::ClipFitOptions fit;
+    double rate = 0, temperature_c = 22, pressure_mmhg = 760;
+    bool quiet = false;
+};
 
-int sample(const std::map<std::string, std::string>& o, const std::string& in) {
-    double rate = 100;
-    if (auto it = o.find("rate"); it != o.end()) rate = std::atof(it->second.c_str());
+// --btps: a factor > 0 or "auto".
+CLI::Validator btps_value() {
+    return CLI::Validator(
+        [](std::string& in) -> std::string {
+            double f = 0;
+            if (in == "auto" || (CLI::detail::lexical_cast(in, f) && f > 0 && std::isfinite(f))) return "";
+            return in + " is neither a factor > 0 nor 'auto'";
+        },
+        "");
+}
+
+int sample(const ClipArgs& a) {
     baker::AlignedBytes bytes;
-    if (baker::Status s = baker::read_file(in, bytes); !s) return fail(s.message());
+    if (baker::Status s = baker::read_file(a.sample_in, bytes); !s) return fail(s.message());
     std::string csv;
-    if (baker::Status s = baker::clip_to_csv(bytes.span(), in, rate, csv); !s) return fail(s.message());
-    if (auto it = o.find("out"); it != o.end()) {
-        if (baker::Status s = baker::write_file_atomic(it->second, csv); !s) return fail(s.message());
+    if (baker::Status s = baker::clip_to_csv(bytes.span(), a.sample_in, a.rate > 0 ? a.rate : 100.0, csv); !s) return fail(s.message());
+    if (!a.out.empty()) {
+        if (baker::Status s = baker::write_file_atomic(a.out, csv); !s) return fail(s.message());
         return 0;
     }
     std::fwrite(csv.data(), 1, csv.size(), stdout);
     return 0;
 }
 
-}  // namespace
-
-int cmd_clip(const Args& args) {
-    std::map<std::string, std::string> o;
-    std::string input, sample_in;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        if (a == "--no-trim" || a == "--quiet") {
-            o[a.substr(2)] = "1";
-        } else if (a.rfind("--", 0) == 0) {
-            if (i + 1 >= args.size()) return fail("clip: option " + a + " needs a value\n" + kUsage);
-            if (a == "--sample")
-                sample_in = args[++i];
-            else
-                o[a.substr(2)] = args[++i];
-        } else if (input.empty()) {
-            input = a;
-        } else {
-            return fail("clip: unexpected argument '" + a + "'\n" + kUsage);
-        }
+int run_import(ClipArgs& a) {
+    if (a.input.empty()) usage_error("a RECORDING to import is required (or --sample BREATH.pnc)");
+    if (a.out.empty()) usage_error("--out is required to import a recording");
+    baker::ClipImportOptions& opt = a.opt;
+    const baker::ClipFitOptions& fit = a.fit;
+    opt.sample_rate_hz = (float)a.rate;
+    if (a.btps == "auto") {
+        opt.btps_factor = (float)baker::btps_factor(a.temperature_c, a.pressure_mmhg);
+    } else if (!a.btps.empty()) {
+        opt.btps_factor = std::stof(a.btps);  // checked by btps_value
     }
-    if (!sample_in.empty()) return sample(o, sample_in);
-    if (input.empty() || !o.count("out")) return fail(std::string("clip: need an input file and --out\n") + kUsage);
-
-    static const char* const known[] = {"out", "signal", "units", "time", "time-unit", "column", "abdomen", "rate",
-                                        "inspiration", "lowpass", "drift", "btps", "temperature", "pressure",
-                                        "tidal-volume", "belt-ratio", "tolerance", "share-tolerance", "hysteresis",
-                                        "min-phase", "sigh-factor", "no-trim", "quiet"};
-    for (const auto& [k, v] : o) {
-        bool ok = false;
-        for (const char* n : known) ok = ok || k == n;
-        if (!ok) return fail("clip: unknown option --" + k + "\n" + kUsage);
-    }
-    auto num = [&](const char* key, double fallback, double& out) -> bool {
-        auto it = o.find(key);
-        if (it == o.end()) return out = fallback, true;
-        char* end = nullptr;
-        out = std::strtod(it->second.c_str(), &end);
-        return end != it->second.c_str() && *end == '\0' && std::isfinite(out);
-    };
-    baker::ClipImportOptions opt;
-    baker::ClipFitOptions fit;
-    double x;
-    struct NumOpt {
-        const char* key;
-        double fallback;
-        double* dst;
-    };
-    double rate, lowpass, tidal, ratio, hyst, minphase, sighf, temp, press;
-    const NumOpt nums[] = {{"rate", 0, &rate},          {"lowpass", 0, &lowpass},       {"tidal-volume", 0.5, &tidal},
-                           {"belt-ratio", 2, &ratio},   {"tolerance", 0.01, &fit.tolerance_l},
-                           {"share-tolerance", 0.01, &fit.share_tolerance}, {"hysteresis", 0.15, &hyst},
-                           {"min-phase", 0.2, &minphase}, {"sigh-factor", 2, &sighf}, {"temperature", 22, &temp},
-                           {"pressure", 760, &press}};
-    for (const NumOpt& n : nums)
-        if (!num(n.key, n.fallback, *n.dst)) return fail(std::string("clip: --") + n.key + " needs a number");
-    (void)x;
-    opt.sample_rate_hz = (float)rate;
-    opt.lowpass_hz = (float)lowpass;
-    opt.belt_tidal_volume_l = (float)tidal;
-    opt.belt_ratio = (float)ratio;
-    opt.hysteresis = (float)hyst;
-    opt.min_phase_s = (float)minphase;
-    opt.sigh_factor = (float)sighf;
-    opt.trim_to_breaths = !o.count("no-trim");
-    if (auto it = o.find("time"); it != o.end()) opt.time_column = it->second;
-    if (auto it = o.find("column"); it != o.end()) opt.signal_column = it->second;
-    if (auto it = o.find("abdomen"); it != o.end()) opt.abdomen_column = it->second;
-    if (auto it = o.find("time-unit"); it != o.end()) {
-        if (it->second == "ms") opt.time_scale = 1e-3f;
-        else if (it->second == "s") opt.time_scale = 1.f;
-        else return fail("clip: --time-unit must be s or ms");
-    }
-    if (auto it = o.find("signal"); it != o.end()) {
-        const std::map<std::string, baker::SignalKind> m = {
-            {"flow", baker::SignalKind::flow}, {"volume", baker::SignalKind::volume}, {"belt", baker::SignalKind::belt}};
-        if (!m.count(it->second)) return fail("clip: --signal must be flow, volume or belt");
-        opt.kind = m.at(it->second);
-    }
-    if (auto it = o.find("units"); it != o.end()) {
-        const std::map<std::string, baker::SignalUnit> m = {{"L/s", baker::SignalUnit::litres_per_second},
-                                                            {"L/min", baker::SignalUnit::litres_per_minute},
-                                                            {"mL/s", baker::SignalUnit::millilitres_per_second},
-                                                            {"L", baker::SignalUnit::litres},
-                                                            {"mL", baker::SignalUnit::millilitres}};
-        if (!m.count(it->second)) return fail("clip: --units must be L/s, L/min, mL/s, L or mL");
-        opt.unit = m.at(it->second);
-    }
-    if (auto it = o.find("inspiration"); it != o.end()) {
-        if (it->second == "positive") opt.inspiration_sign = 1;
-        else if (it->second == "negative") opt.inspiration_sign = -1;
-        else if (it->second != "auto") return fail("clip: --inspiration must be auto, positive or negative");
-    }
-    if (auto it = o.find("drift"); it != o.end()) {
-        const std::map<std::string, baker::DriftMethod> m = {{"auto", baker::DriftMethod::automatic},
-                                                             {"baseline", baker::DriftMethod::baseline},
-                                                             {"gas", baker::DriftMethod::gas_factor},
-                                                             {"none", baker::DriftMethod::none}};
-        if (!m.count(it->second)) return fail("clip: --drift must be auto, baseline, gas or none");
-        opt.drift = m.at(it->second);
-    }
-    if (auto it = o.find("btps"); it != o.end()) {
-        if (it->second == "auto") {
-            opt.btps_factor = (float)baker::btps_factor(temp, press);
-        } else {
-            double f;
-            if (!num("btps", 1, f)) return fail("clip: --btps needs a factor or 'auto'");
-            opt.btps_factor = (float)f;
-        }
-    }
-
+    const std::string& input = a.input;
     baker::AlignedBytes text;
     if (baker::Status s = baker::read_file(input, text, uint64_t(1) << 30); !s) return fail(s.message());
     baker::ImportedRecording rec;
@@ -171,8 +65,8 @@ int cmd_clip(const Args& args) {
     if (baker::Status s = baker::build_clip(rec, input, fit, clip); !s) return fail(s.message());
     std::vector<uint8_t> bytes;
     if (baker::Status s = baker::write_clip(clip, bytes); !s) return fail(s.message());
-    if (baker::Status s = baker::write_file_atomic(o["out"], std::span<const uint8_t>(bytes)); !s) return fail(s.message());
-    if (!o.count("quiet")) {
+    if (baker::Status s = baker::write_file_atomic(a.out, std::span<const uint8_t>(bytes)); !s) return fail(s.message());
+    if (!a.quiet) {
         for (const std::string& line : rec.report) std::printf("%s\n", line.c_str());
         const double raw = (std::floor(clip.info.duration_s * 100.0 + 1e-9) + 1.0) * 4.0;
         const double curve = sizeof(pn_curve_header) + 2.0 * clip.volume.q.size();
@@ -183,10 +77,71 @@ int cmd_clip(const Args& args) {
         if (clip.has_share)
             std::printf("share curve: %zu control points, max error %.5f (tolerance %g)\n", clip.share.q.size(),
                         clip.share.max_error, fit.share_tolerance);
-        std::printf("wrote %s: %zu bytes, %.3f s, %zu events\n", o["out"].c_str(), bytes.size(), clip.info.duration_s,
+        std::printf("wrote %s: %zu bytes, %.3f s, %zu events\n", a.out.c_str(), bytes.size(), clip.info.duration_s,
                     clip.events.size());
     }
     return 0;
+}
+
+}  // namespace
+
+Runner cmd_clip(CLI::App& app) {
+    app.description(
+        "import a spirometer/belt recording into a breath clip (--sample: clip to CSV)\n\n"
+        "Reads a CSV recording of a breath actor: spirometer flow or volume, or one or two respiration belts (rib\n"
+        "cage and abdomen). Detects the columns, units and the sign of inspiration, low-pass filters, corrects\n"
+        "drift, finds the breaths (inhale and exhale onsets, sighs), trims to whole breaths so the clip loops, and fits\n"
+        "the volume curve (and with two belts the chest-share curve) into a .pnc clip within --tolerance. Prints what\n"
+        "it detected and the curve sizes. With --sample it prints a clip back as CSV (time_s,volume_l,chest_share).\n"
+        "Docs: docs/recording.md, docs/clips.md.\n");
+    auto a = std::make_shared<ClipArgs>();
+    baker::ClipImportOptions& o = a->opt;
+    const std::string rec = "Recording (detected unless given)", proc = "Processing", fitg = "Curve fit";
+    CLI::Option* input = app.add_option("RECORDING", a->input, "the recording to import (.csv)");
+    app.add_option("--sample", a->sample_in, "instead of importing: print this clip as CSV lines time_s,volume_l,chest_share")
+        ->type_name("BREATH.pnc")->excludes(input);
+    app.add_option("--out", a->out, "the clip to write (with --sample: the CSV file; default stdout)")->type_name("OUT.pnc");
+    app.add_option("--rate", a->rate, "sample rate in Hz, instead of a time column (with --sample: rows per second, default 100)")
+        ->type_name("HZ")->check(above(0))->default_str("from the time column");
+    app.add_flag("--quiet", a->quiet, "print nothing");
+    add_choice(app, "--signal", o.kind, {{"flow", baker::SignalKind::flow}, {"volume", baker::SignalKind::volume}, {"belt", baker::SignalKind::belt}},
+               "what the signal column holds")->default_str("from the header")->group(rec);
+    add_choice(app, "--units", o.unit,
+               {{"L/s", baker::SignalUnit::litres_per_second}, {"L/min", baker::SignalUnit::litres_per_minute},
+                {"mL/s", baker::SignalUnit::millilitres_per_second}, {"L", baker::SignalUnit::litres}, {"mL", baker::SignalUnit::millilitres}},
+               "units of the signal")->default_str("from the header, else detected")->group(rec);
+    app.add_option("--time", o.time_column, "time column by name or 1-based index, or 'none' (then --rate)")->type_name("COL|none")
+        ->default_str("detected")->group(rec);
+    add_choice(app, "--time-unit", o.time_scale, {{"s", 1.f}, {"ms", 1e-3f}}, "unit of the time column")
+        ->default_str("s; ms when the header says so")->group(rec);
+    app.add_option("--column", o.signal_column, "signal column (flow, volume or rib-cage belt) by name or 1-based index")
+        ->type_name("COL")->default_str("detected")->group(rec);
+    app.add_option("--abdomen", o.abdomen_column, "second belt (abdomen) column: also gives the chest share s(t)")->type_name("COL")->group(rec);
+    add_choice(app, "--inspiration", o.inspiration_sign, {{"auto", 0}, {"positive", 1}, {"negative", -1}},
+               "sign of inspiration in the signal (auto: detected from the breath shape)")->group(rec);
+    app.add_option("--lowpass", o.lowpass_hz, "zero-phase low-pass cutoff, Hz")->type_name("HZ")->check(above(0))
+        ->default_str("12 Hz, belts 2 Hz")->group(proc);
+    add_choice(app, "--drift", o.drift,
+               {{"auto", baker::DriftMethod::automatic}, {"baseline", baker::DriftMethod::baseline}, {"gas", baker::DriftMethod::gas_factor},
+                {"none", baker::DriftMethod::none}},
+               "drift correction (auto: gas factor for flow, baseline otherwise)")->group(proc);
+    app.add_option("--btps", a->btps, "BTPS factor multiplying spirometer volumes, or 'auto': from --temperature and --pressure")
+        ->type_name("FACTOR|auto")->check(btps_value())->default_str("1")->group(proc);
+    app.add_option("--temperature", a->temperature_c, "room temperature for --btps auto, degrees C")->type_name("C")->check(in_range(-50, 60))->group(proc);
+    app.add_option("--pressure", a->pressure_mmhg, "barometric pressure for --btps auto, mmHg")->type_name("MMHG")->check(above(0))->group(proc);
+    app.add_option("--tidal-volume", o.belt_tidal_volume_l, "belts: the median tidal volume the signal is scaled to, litres")
+        ->type_name("L")->check(above(0))->group(proc);
+    app.add_option("--belt-ratio", o.belt_ratio, "two belts: rib cage : abdomen weight after normalising each")->type_name("R")->check(above(0))->group(proc);
+    app.add_option("--hysteresis", o.hysteresis, "breath detection threshold, fraction of the robust peak flow")->type_name("F")
+        ->check(in_range(0, 1))->group(proc);
+    app.add_option("--min-phase", o.min_phase_s, "shortest inspiration or expiration counted, seconds")->type_name("S")->check(at_least(0))->group(proc);
+    app.add_option("--sigh-factor", o.sigh_factor, "a breath deeper than this times the median tidal volume is a sigh")->type_name("X")
+        ->check(above(0))->group(proc);
+    app.add_flag_callback("--no-trim", [a]() { a->opt.trim_to_breaths = false; },
+                          "keep partial breaths at both ends (the clip then does not loop seamlessly)")->group(proc);
+    app.add_option("--tolerance", a->fit.tolerance_l, "volume curve fit tolerance, litres")->type_name("L")->check(above(0))->group(fitg);
+    app.add_option("--share-tolerance", a->fit.share_tolerance, "chest-share curve fit tolerance")->type_name("X")->check(above(0))->group(fitg);
+    return [a] { return a->sample_in.empty() ? run_import(*a) : sample(*a); };
 }
 
 }  // namespace pneuma::tool

@@ -21,38 +21,18 @@ static std::string default_model_path() {
     return (exe.parent_path().parent_path() / "share" / "pneuma" / "default_model.pnml").string();
 }
 
-int cmd_demo(const Args& args) {
-    const char* usage =
-        "usage: pneuma-bake demo [--out DIR] [--model MODEL.pnml [--model-report DIR]] [--relearn] [--subjects N] [--seed S]\n"
-        "                        [--recording RSP.csv] [--quiet]\n"
-        "  --model: the learned model to bake (default: the default model that ships with pneuma-bake,\n"
-        "  share/pneuma/default_model.pnml beside its bin/ folder, with its training report in\n"
-        "  share/pneuma/default_model_report/); --relearn, --subjects or --seed: synthesise a corpus and\n"
-        "  learn a model instead (6 subjects, seed 1 by default: the default model's settings)\n"
-        "  --recording: a respiration belt CSV at 100 Hz for the clip (default: ../shared/data/respiration/\n"
-        "  bio_eventrelated_100hz.csv when present, else procedural rest breathing)";
+namespace {
+
+struct DemoArgs {
     baker::DemoOptions o;
-    bool quiet = false, recording_given = false, relearn = false, model_report_given = false;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        double v = 0;
-        auto value = [&]() {
-            if (i + 1 >= args.size() || !parse_number(args[i + 1], v)) return false;
-            ++i;
-            return true;
-        };
-        if (a == "--out" && i + 1 < args.size()) o.out = args[++i];
-        else if (a == "--recording" && i + 1 < args.size()) o.recording = args[++i], recording_given = true;
-        else if (a == "--model" && i + 1 < args.size()) o.model = args[++i];
-        else if (a == "--model-report" && i + 1 < args.size()) o.model_report = args[++i], model_report_given = true;
-        else if (a == "--relearn") relearn = true;
-        else if (a == "--subjects" && value() && v >= 2 && v <= 200 && v == (int)v) o.subjects = (int)v, relearn = true;
-        else if (a == "--seed" && value() && v >= 0 && v == (double)(uint64_t)v) o.seed = (uint64_t)v, relearn = true;
-        else if (a == "--quiet") quiet = true;
-        else return fail("demo: bad or incomplete argument '" + a + "'\n" + usage);
-    }
-    if (relearn && !o.model.empty()) return fail("demo: --model and --relearn/--subjects/--seed exclude each other\n" + std::string(usage));
-    if (model_report_given && o.model.empty()) return fail("demo: --model-report needs --model\n" + std::string(usage));
+    bool quiet = false, relearn = false;
+    CLI::Option *recording = nullptr, *model_report = nullptr, *subjects = nullptr, *seed = nullptr;
+};
+
+int run_demo(DemoArgs& a) {
+    baker::DemoOptions& o = a.o;
+    const bool quiet = a.quiet, recording_given = a.recording->count() > 0, model_report_given = a.model_report->count() > 0;
+    const bool relearn = a.relearn || a.subjects->count() > 0 || a.seed->count() > 0;
     std::string missing_default;
     if (!o.model.empty()) {
         if (!std::filesystem::is_regular_file(o.model)) return fail("demo: --model: cannot open '" + o.model + "'");
@@ -95,6 +75,33 @@ int cmd_demo(const Args& args) {
         for (const std::string& n : r.notes) std::printf("note: %s\n", n.c_str());
     }
     return 0;
+}
+
+}  // namespace
+
+Runner cmd_demo(CLI::App& app) {
+    app.description(
+        "the whole pipeline: default model (or synth + learn), bake onto two bodies, clip, GLB, HTML report\n\n"
+        "Takes the default learned model that ships with pneuma-bake (share/pneuma/default_model.pnml beside its\n"
+        "bin/ folder; the environment variable PNEUMA_DEFAULT_MODEL overrides it), or synthesises a corpus and\n"
+        "learns one (--relearn), bakes it onto the default body and a second shape-space body, makes a breath clip\n"
+        "(a belt recording, else procedural rest breathing), and writes the assets, GLBs with morph targets and a\n"
+        "breathing animation, heat maps, the training report's plots and index.html showing all of it.\n");
+    auto a = std::make_shared<DemoArgs>();
+    app.add_option("--out", a->o.out, "output folder (created; its corpus/ subfolder is replaced)")->type_name("DIR");
+    CLI::Option* model = app.add_option("--model", a->o.model, "the learned model to bake instead of the default model")
+                             ->type_name("MODEL.pnml")->default_str("the default model");
+    a->model_report = app.add_option("--model-report", a->o.model_report, "that model's training report folder, for the page")
+                          ->type_name("DIR")->default_str("MODEL_report/ or MODEL.pnml.report/")->needs(model);
+    CLI::Option* relearn = app.add_flag("--relearn", a->relearn, "synthesise a corpus and learn a model in the run, with the default "
+                                        "model's settings");
+    a->subjects = app.add_option("--subjects", a->o.subjects, "--relearn with this many subjects")->type_name("N")->check(in_range(2, 200));
+    a->seed = app.add_option("--seed", a->o.seed, "--relearn with this corpus seed")->type_name("S")->check(at_least(0));
+    model->excludes(relearn)->excludes(a->subjects)->excludes(a->seed);
+    a->recording = app.add_option("--recording", a->o.recording, "a respiration belt CSV at 100 Hz for the clip")->type_name("RSP.csv")
+                       ->default_str("../shared/data/respiration/bio_eventrelated_100hz.csv when present, else procedural rest breathing");
+    app.add_flag("--quiet", a->quiet, "no progress and no list of the files written");
+    return [a] { return run_demo(*a); };
 }
 
 }  // namespace pneuma::tool

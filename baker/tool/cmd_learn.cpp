@@ -14,45 +14,21 @@
 
 namespace pneuma::tool {
 
-int cmd_learn(const Args& args) {
-    const char* usage =
-        "usage: pneuma-bake learn CORPUS --out model.pnml [--report DIR] [--components M] [--beta B]\n"
-        "                         [--pose-components N] [--bins K] [--threads T] [--memory-budget GB]\n"
-        "                         [--spill-dir DIR] [--skip-bad] [--pca-only] [--quiet]\n"
-        "  every scan is checked first; unusable ones (unreadable, damaged, wrong vertex count, NaN) are\n"
-        "  listed (also in DIR/bad_scans.json) and learning stops, unless --skip-bad: then it learns from the rest\n"
-        "  --pca-only: components 1-2 are plain principal components (default: the fitted chest and stomach\n"
-        "  directions, the rest principal components off that plane; docs/learn.md)\n"
-        "  --memory-budget: above this the shape matrix (36 x triangles x scans bytes) goes to a mapped\n"
-        "  temporary file in --spill-dir (default: the system's temporary directory); default 6 GB";
+namespace {
+
+struct LearnArgs {
     std::string corpus, out, report_dir;
     baker::LearnOptions opt;
+    double memory_gb = 0;
     bool quiet = false, skip_bad = false;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&](double& v) {
-            if (i + 1 >= args.size() || !parse_number(args[i + 1], v)) return false;
-            ++i;
-            return true;
-        };
-        double v = 0;
-        if (a == "--out" && i + 1 < args.size()) out = args[++i];
-        else if (a == "--report" && i + 1 < args.size()) report_dir = args[++i];
-        else if (a == "--components" && value(v) && v >= 1 && v <= 1024) opt.components = (uint32_t)v;
-        else if (a == "--beta" && value(v) && v > 0) opt.beta = (float)v;
-        else if (a == "--pose-components" && value(v) && v >= 0 && v <= 765) opt.pose_components = (uint32_t)v;
-        else if (a == "--bins" && value(v) && v >= 1 && v <= 1024) opt.type_bins = (uint32_t)v;
-        else if (a == "--threads" && value(v) && v >= 1 && v <= 64) opt.threads = (uint32_t)v;
-        else if (a == "--memory-budget" && value(v) && v >= 0 && v <= 1e6) opt.max_memory_bytes = uint64_t(v * double(1ull << 30));
-        else if (a == "--spill-dir" && i + 1 < args.size()) opt.spill_directory = args[++i];
-        else if (a == "--quiet") quiet = true;
-        else if (a == "--skip-bad") skip_bad = true;
-        else if (a == "--pca-only") opt.chest_stomach_plane = false;
-        else if (a.rfind("--", 0) != 0 && corpus.empty()) corpus = a;
-        else return fail("learn: bad or incomplete argument '" + a + "'\n" + usage);
-    }
-    if (corpus.empty() || out.empty()) return fail(std::string("learn: CORPUS and --out are required\n") + usage);
-    if (report_dir.empty()) report_dir = out + ".report";
+};
+
+int run_learn(LearnArgs& a) {
+    const std::string &corpus = a.corpus, &out = a.out;
+    baker::LearnOptions& opt = a.opt;
+    const bool quiet = a.quiet, skip_bad = a.skip_bad;
+    opt.max_memory_bytes = uint64_t(a.memory_gb * double(1ull << 30));
+    std::string report_dir = a.report_dir.empty() ? out + ".report" : a.report_dir;
     std::unique_ptr<baker::ScanSource> source;
     if (baker::Status s = baker::open_corpus(corpus, source); !s) return fail(s.message());
     ProgressBar bar;
@@ -92,6 +68,40 @@ int cmd_learn(const Args& args) {
     if (baker::Status s = baker::write_training_report(report, model, report_dir); !s) return fail(s.message());
     if (!quiet) std::fprintf(stdout, "%s\nwrote %s (%zu bytes) and the report in %s/\n", baker::training_summary(report, model).c_str(), out.c_str(), bytes.size(), report_dir.c_str());
     return 0;
+}
+
+}  // namespace
+
+Runner cmd_learn(CLI::App& app) {
+    app.description(
+        "learn the breathing model from registered scans\n\n"
+        "The paper's sections 3.1, 4, 5 and 6 over a folder of registered scans (pneuma-bake synth's corpus, or your\n"
+        "own in its layout, docs/format.md): SCAPE deformations per scan, the breathing components and their\n"
+        "weights over breathing type s and volume v, and the breathing pose. Writes the model (.pnml) and a training\n"
+        "report (summary.txt, report.json, figures 10-12). Every scan is checked first; unusable ones (unreadable,\n"
+        "damaged, wrong vertex count, NaN) are listed, also in DIR/bad_scans.json, and learning stops unless\n"
+        "--skip-bad. A progress bar on stderr. Docs: docs/learn.md.\n");
+    auto a = std::make_shared<LearnArgs>();
+    a->memory_gb = double(a->opt.max_memory_bytes) / double(1ull << 30);
+    app.add_option("CORPUS", a->corpus, "the corpus folder (manifest.json and scans)")->required();
+    app.add_option("--out", a->out, "the model to write")->type_name("model.pnml")->required();
+    app.add_option("--report", a->report_dir, "folder of the training report")->type_name("DIR")->default_str("OUT.report");
+    app.add_option("--components", a->opt.components, "breathing components M (the paper: 20)")->type_name("M")->check(in_range(1, 1024));
+    app.add_option("--beta", a->opt.beta, "smoothness weight of eq. 5, relative to the mean squared template edge")
+        ->type_name("B")->check(above(0));
+    app.add_option("--pose-components", a->opt.pose_components, "pose components N (the paper: 4)")->type_name("N")->check(in_range(0, 765));
+    app.add_option("--bins", a->opt.type_bins, "breathing type bins of the weight table (the paper: 10 of 10%)")
+        ->type_name("K")->check(in_range(1, 1024));
+    app.add_option("--threads", a->opt.threads, "worker threads")->type_name("T")->check(in_range(1, 64));
+    app.add_option("--memory-budget", a->memory_gb, "above this size (GiB) the shape matrix (36 x triangles x scans bytes) goes to a "
+                   "mapped temporary file in --spill-dir")->type_name("GB")->check(in_range(0, 1e6));
+    app.add_option("--spill-dir", a->opt.spill_directory, "folder for that file")->type_name("DIR")->default_str("the system's temporary folder");
+    app.add_flag("--skip-bad", a->skip_bad, "learn from the usable scans when some cannot be used (they are listed)");
+    app.add_flag_callback("--pca-only", [a]() { a->opt.chest_stomach_plane = false; },
+                          "components 1-2 as plain principal components (default: the fitted chest and stomach directions, "
+                          "the rest principal components off that plane; docs/learn.md)");
+    app.add_flag("--quiet", a->quiet, "no progress bar and no summary");
+    return [a] { return run_learn(*a); };
 }
 
 }  // namespace pneuma::tool

@@ -1,5 +1,4 @@
 // pneuma-bake preview --asset A.pnb --character C.glb --s S --v V --out posed.obj|.glb
-#include <cstdlib>
 #include <string>
 
 #include "commands.hpp"
@@ -7,32 +6,27 @@
 
 namespace pneuma::tool {
 
-namespace {
-bool parse_float(const std::string& s, float& out) {
-    char* end = nullptr;
-    out = std::strtof(s.c_str(), &end);
-    return end && *end == 0 && !s.empty();
-}
-}  // namespace
-
-int cmd_preview(const Args& args) {
-    const char* usage = "usage: pneuma-bake preview --asset A.pnb --character C.glb|.gltf|.obj [--s S] [--v V] --out OUT.obj|.glb|.gltf";
-    std::string asset, character, out;
-    baker::PreviewOptions o;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        if (i + 1 >= args.size()) return fail(std::string("preview: ") + a + " needs a value\n" + usage);
-        const std::string& v = args[++i];
-        if (a == "--asset") asset = v;
-        else if (a == "--character") character = v;
-        else if (a == "--out") out = v;
-        else if (a == "--s") { if (!parse_float(v, o.s)) return fail("preview: --s: not a number: " + v); }
-        else if (a == "--v") { if (!parse_float(v, o.v)) return fail("preview: --v: not a number: " + v); }
-        else return fail("preview: unknown option " + a + "\n" + usage);
-    }
-    if (asset.empty() || character.empty() || out.empty()) return fail(std::string("preview: ") + usage);
-    if (baker::Status s = baker::preview_to_file(asset, character, out, o); !s) return fail(s.message());
-    return 0;
+Runner cmd_preview(CLI::App& app) {
+    app.description(
+        "write the character as the runtime deforms it at (s, v)\n\n"
+        "Loads a baked asset and the character it was baked from, evaluates the weights w(s, v) and the deltas\n"
+        "exactly as an engine does (pn_weights, pn_evaluate), and writes the deformed character: OBJ in the file's\n"
+        "frame, or glTF/GLB. For checking a bake in a viewer or DCC tool.\n");
+    struct Args {
+        std::string asset, character, out;
+        baker::PreviewOptions o;
+    };
+    auto a = std::make_shared<Args>();
+    app.add_option("--asset", a->asset, "the baked asset (pneuma-bake bake)")->type_name("A.pnb")->required();
+    app.add_option("--character", a->character, "the character it was baked from: .glb, .gltf or .obj")->type_name("C.glb")->required();
+    app.add_option("--out", a->out, "the deformed character to write: .obj, .glb or .gltf")->type_name("OUT.glb")->required();
+    app.add_option("--s", a->o.s, "breathing type: chest share, 0 stomach .. 1 chest (clamped to the asset's range)")
+        ->type_name("S")->check(finite());
+    app.add_option("--v", a->o.v, "volume change from rest, litres (clamped to the asset's range)")->type_name("V")->check(finite());
+    return [a] {
+        if (baker::Status s = baker::preview_to_file(a->asset, a->character, a->out, a->o); !s) return fail(s.message());
+        return 0;
+    };
 }
 
 }  // namespace pneuma::tool

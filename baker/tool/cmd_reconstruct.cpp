@@ -1,7 +1,5 @@
 // pneuma-bake reconstruct: the BreathSCAPE reference mesh (eq. 4) for given controls.
-#include <cmath>
 #include <cstdio>
-#include <cstdlib>
 
 #include "commands.hpp"
 #include "pneuma/baker/breathscape.hpp"
@@ -11,35 +9,19 @@
 
 namespace pneuma::tool {
 
-int cmd_reconstruct(const Args& args) {
-    const char* usage =
-        "usage: pneuma-bake reconstruct --model model.pnml --s S --v V [--gender male|female|G] [--pose-intensity K] --out mesh.obj\n"
-        "  S: breathing type (chest share, 0..1); V: volume change in litres; G: 0 male .. 1 female";
-    std::string model_path, out;
+namespace {
+
+struct ReconstructArgs {
+    std::string model, out;
     baker::BreathParams p;
-    bool have_s = false, have_v = false;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        if (i + 1 >= args.size()) return fail("reconstruct: '" + a + "' needs a value\n" + usage);
-        const std::string& val = args[++i];
-        char* end = nullptr;
-        const double x = std::strtod(val.c_str(), &end);
-        const bool number = end && *end == 0 && !val.empty() && std::isfinite(x);
-        if (a == "--model") model_path = val;
-        else if (a == "--out") out = val;
-        else if (a == "--s" && number) p.s = x, have_s = true;
-        else if (a == "--v" && number) p.v = x, have_v = true;
-        else if (a == "--gender" && (val == "male" || val == "m")) p.gender = 0;
-        else if (a == "--gender" && (val == "female" || val == "f")) p.gender = 1;
-        else if (a == "--gender" && number && x >= 0 && x <= 1) p.gender = x;
-        else if (a == "--pose-intensity" && number) p.pose_intensity = x;
-        else return fail("reconstruct: bad argument '" + a + " " + val + "'\n" + usage);
-    }
-    if (model_path.empty() || out.empty() || !have_s || !have_v) return fail(std::string("reconstruct: --model, --s, --v and --out are required\n") + usage);
+};
+
+int run_reconstruct(const ReconstructArgs& a) {
+    baker::BreathParams p = a.p;
     baker::AlignedBytes bytes;
-    if (baker::Status s = baker::read_file(model_path, bytes); !s) return fail(s.message());
+    if (baker::Status s = baker::read_file(a.model, bytes); !s) return fail(s.message());
     baker::LearnedModel model;
-    if (baker::Status s = baker::read_model(bytes.span(), model_path, model); !s) return fail(s.message());
+    if (baker::Status s = baker::read_model(bytes.span(), a.model, model); !s) return fail(s.message());
     const pn_weight_table_header& h = model.table_header;
     if (p.s < h.s_min || p.s > h.s_max || p.v < h.v_min || p.v > h.v_max)
         std::fprintf(stderr, "pneuma-bake: reconstruct: note: (s, v) = (%g, %g) is clamped to the model's range s [%g, %g], v [%g, %g] L\n", p.s, p.v, h.s_min, h.s_max, h.v_min, h.v_max);
@@ -49,8 +31,31 @@ int cmd_reconstruct(const Args& args) {
     bs.reconstruct(p, x);
     char comment[160];
     std::snprintf(comment, sizeof(comment), "pneuma BreathSCAPE reconstruction: s=%g v=%g L gender=%g pose_intensity=%g", p.s, p.v, p.gender, p.pose_intensity);
-    if (baker::Status s = baker::write_obj(out, x, model.mesh.triangles, comment); !s) return fail(s.message());
+    if (baker::Status s = baker::write_obj(a.out, x, model.mesh.triangles, comment); !s) return fail(s.message());
     return 0;
+}
+
+}  // namespace
+
+Runner cmd_reconstruct(CLI::App& app) {
+    app.description(
+        "BreathSCAPE mesh for (s, v, gender) from a model\n\n"
+        "Solves the paper's BreathSCAPE reconstruction (eq. 4: the model's mean shape and pose for the gender,\n"
+        "deformed for the breathing type s and volume change v, then one sparse Poisson solve for the vertices) and\n"
+        "writes the mesh as OBJ, in metres. The reference the baked runtime is measured against.\n");
+    auto a = std::make_shared<ReconstructArgs>();
+    app.add_option("--model", a->model, "the learned model (pneuma-bake learn)")->type_name("model.pnml")->required();
+    app.add_option("--s", a->p.s, "breathing type: chest share, 0 stomach .. 1 chest (clamped to the model's range)")
+        ->type_name("S")->check(finite())->required();
+    app.add_option("--v", a->p.v, "volume change from rest, litres (clamped to the model's range)")->type_name("V")->check(finite())->required();
+    app.add_option("--gender", a->p.gender, "male (0), female (1) or a blend G between them")
+        ->type_name("male|female|G")
+        ->transform(CLI::Transformer({{"male", "0"}, {"m", "0"}, {"female", "1"}, {"f", "1"}}).description(""))
+        ->check(in_range(0, 1))
+        ->default_str("male");
+    app.add_option("--pose-intensity", a->p.pose_intensity, "scale of the breathing pose (0: none)")->type_name("K")->check(finite());
+    app.add_option("--out", a->out, "the mesh to write")->type_name("mesh.obj")->required();
+    return [a] { return run_reconstruct(*a); };
 }
 
 }  // namespace pneuma::tool

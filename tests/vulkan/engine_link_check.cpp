@@ -1,9 +1,12 @@
 // An engine that links the real Vulkan loader and calls its prototypes directly also links
 // pneuma::vulkan: the library exports no symbol named like a Vulkan function (its volk copy is
-// renamed), so the engine's vkCreateInstance & co. still reach libvulkan. Exit 77 = no Vulkan.
+// renamed), so the engine's vkCreateInstance & co. still reach libvulkan. Exit 77 = no Vulkan
+// (a skip), except under CI=true, where a skip is a failure (exit 1).
 #include <vulkan/vulkan.h>  // with prototypes, as most engines include it
 
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 
 #include "pneuma/vulkan.h"
 
@@ -13,8 +16,10 @@ int main() {
     pn_vk_standalone* sa = nullptr;
     const pn_vk_result r = pn_vk_standalone_create(nullptr, &sa);
     if (r == PN_VK_ERROR_NO_VULKAN || r == PN_VK_ERROR_NO_DEVICE) {
-        std::printf("no Vulkan implementation: %s\n", pn_vk_result_message(r));
-        return 77;
+        const char* ci = std::getenv("CI");
+        const bool strict = ci && std::strcmp(ci, "true") == 0;
+        std::printf("no Vulkan implementation: %s%s\n", pn_vk_result_message(r), strict ? " (CI=true, where a skip is a failure)" : "");
+        return strict ? 1 : 77;
     }
     if (r != PN_VK_OK) return 2;
     pn_vk_context_desc cd;

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "../ci.hpp"
 #include "../support.hpp"
 #include "pneuma/vulkan.h"
 
@@ -65,7 +66,8 @@ struct Gpu {
     bool validation = env_set("PNEUMA_VK_VALIDATION");
 
     // Returns false (and says why) when no Vulkan implementation exists; the caller returns.
-    // PNEUMA_VK_REQUIRE=1 (set by CTest where lavapipe is installed) turns that into a failure.
+    // PNEUMA_VK_REQUIRE=1 (set by CTest where lavapipe is installed) or CI=true (where a skip is
+    // a failure, ../ci.hpp) turns that into a failure.
     bool open(VkDeviceSize max_storage_range = 0, const VkAllocationCallbacks* host = nullptr) {
         pn_vk_standalone_desc d{};
         d.enable_validation = validation ? 1 : 0;
@@ -73,10 +75,13 @@ struct Gpu {
         d.debug_user = &messages;
         const pn_vk_result r = pn_vk_standalone_create(&d, &sa);
         if (r == PN_VK_ERROR_NO_VULKAN || r == PN_VK_ERROR_NO_DEVICE) {
-            const std::string why = std::string("PNEUMA_VK_SKIP: no Vulkan implementation: ") + pn_vk_result_message(r);
-            std::fprintf(stderr, "%s\n", why.c_str());
-            MESSAGE(why.c_str());
-            if (env_set("PNEUMA_VK_REQUIRE")) FAIL("PNEUMA_VK_REQUIRE is set but " << why);
+            // The failures print no PNEUMA_VK_SKIP: CTest's SKIP_REGULAR_EXPRESSION would turn them
+            // into skips again.
+            const std::string why = std::string("no Vulkan implementation: ") + pn_vk_result_message(r);
+            if (env_set("PNEUMA_VK_REQUIRE")) FAIL("PNEUMA_VK_REQUIRE is set (lavapipe is installed) but " << why);
+            if (pneuma_test::in_ci()) FAIL("CI=true, where a skip is a failure: " << why);
+            std::fprintf(stderr, "PNEUMA_VK_SKIP: %s\n", why.c_str());
+            MESSAGE("PNEUMA_VK_SKIP: " << why);
             return false;
         }
         REQUIRE_MESSAGE(r == PN_VK_OK, pn_vk_result_message(r));
