@@ -137,7 +137,8 @@ endif()
 if(PNEUMA_BUILD_BAKER AND PNEUMA_BUILD_DEFAULT_MODEL)
   add_test(NAME "default model: synth + learn again, and demo --relearn, give the shipped default_model.pnml byte for byte"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/default_model_check.sh $<TARGET_FILE:pneuma-bake>
-                   ${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml ${CMAKE_CURRENT_BINARY_DIR}/default_model_regen)
+                   ${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml ${CMAKE_CURRENT_BINARY_DIR}/default_model_regen
+                   ${CMAKE_BINARY_DIR}/npm)
   set_tests_properties("default model: synth + learn again, and demo --relearn, give the shipped default_model.pnml byte for byte" PROPERTIES
     TIMEOUT 300 FIXTURES_REQUIRED body_template ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
 endif()

@@ -3,11 +3,11 @@
 # (scripts/default-model.sh: pneuma-bake synth 6 subjects, seed 1 -> pneuma-bake learn) into
 # SCRATCH and compares it with SHIPPED byte for byte, and the training report's figures too
 # (report.json and summary.txt hold timings, so they are compared without them), and checks that
-# `pneuma-bake demo --relearn` learns the same bytes.
-# usage: tests/default_model_check.sh PNEUMA_BAKE SHIPPED.pnml SCRATCH_DIR
+# `pneuma-bake demo --relearn` learns the same bytes (and writes GLBs the glTF Validator passes).
+# usage: tests/default_model_check.sh PNEUMA_BAKE SHIPPED.pnml SCRATCH_DIR [NPM_DIR]
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
-bake=$1 shipped=$2 scratch=$3
+bake=$1 shipped=$2 scratch=$3 npm_dir=${4:-$here/build/npm}
 [ -f "$shipped" ] || { echo "FAIL: $shipped is missing (build the target pneuma_default_model)"; exit 1; }
 rm -rf "$scratch"
 bash "$here/scripts/default-model.sh" "$bake" "$scratch"
@@ -27,4 +27,10 @@ echo "training report figures and summary: identical"
 "$bake" demo --relearn --quiet --out "$scratch/demo"
 cmp "$shipped" "$scratch/demo/model.pnml" || { echo "FAIL: pneuma-bake demo --relearn learned a different model"; exit 1; }
 echo "pneuma-bake demo --relearn: the same model.pnml"
+shopt -s nullglob
+glbs=("$scratch"/demo/*.glb)
+[ ${#glbs[@]} -ge 1 ] || { echo "FAIL: pneuma-bake demo --relearn wrote no GLB"; exit 1; }
+rc=0
+bash "$here/scripts/validate-gltf.sh" --npm-dir "$npm_dir" "${glbs[@]}" || rc=$?
+[ "$rc" -eq 0 ] || [ "$rc" -eq 77 ] || { echo "FAIL: the demo's GLBs do not pass the glTF Validator"; exit 1; }
 rm -rf "$scratch"

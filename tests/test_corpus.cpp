@@ -350,8 +350,9 @@ TEST_CASE("pneuma-bake synth: progress bar on stderr, corpus on disk, clear erro
     const std::string again = exe + " synth --subjects 1 --out " + dir + " --quiet 2> " + err;
     CHECK(WEXITSTATUS(std::system(again.c_str())) == 1);
     CHECK(slurp(err).find(dir) != std::string::npos);
+    // A bad command line: exit code 2, the option named.
     const std::string bad = exe + " synth --subjects zero --out " + dir + "_b 2> " + err;
-    CHECK(WEXITSTATUS(std::system(bad.c_str())) == 1);
+    CHECK(WEXITSTATUS(std::system(bad.c_str())) == 2);
     CHECK(slurp(err).find("--subjects") != std::string::npos);
     fs::remove_all(dir);
     fs::remove(err);
