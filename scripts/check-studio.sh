@@ -4,21 +4,17 @@
 # Serves ROOT, opens PAGE (the studio's index.html, relative to ROOT), checks the page (see the
 # .mjs), and writes SHOT_DIR/studio_page.png and studio_heatmap.png.
 # usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]
-# Exits 77 (CTest SKIP) when chromium, node or npm are missing and cannot be installed, except
-# under CI=true, where that is a failure (exit 1).
+# Exits 77 (CTest SKIP) when chromium, node or npm are missing and cannot be installed (offline);
+# under CI=true that is a failure (scripts/skip.sh).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
+source "$here/scripts/skip.sh"
 root="${1:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
 page="${2:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
 bake="${3:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
 npm_dir="${4:-$here/build/npm-browser}"
 shots="${5:-$here/build/tests}"
 recording="${6:-}"
-skip() {
-  echo "skipped: $*"
-  if [ "${CI:-}" = true ]; then echo "CI=true: the browser check is required"; exit 1; fi
-  exit 77
-}
 [ -f "$root/$page" ] || { echo "check-studio: $root/$page not found (pneuma-bake studio ... --out DIR writes it)"; exit 1; }
 if [ ! -x /usr/bin/chromium ]; then
   SUDO=""
