@@ -4,6 +4,7 @@
 #include "pneuma/baker/studio.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -50,12 +51,35 @@ Status vertex_maps(const Character& ch, const std::vector<uint32_t>& affected, c
     return {};
 }
 
-// A .gltf's own files (buffers and images by relative URI), to copy beside it.
-Status gltf_side_files(const std::string& path, std::vector<std::string>& out) {
+// The JSON of a .gltf, or of a .glb's first chunk (the GLB header and chunk layout of glTF 2.0).
+Status gltf_json(const std::string& path, nlohmann::json& out) {
     AlignedBytes b;
     if (Status s = read_file(path, b); !s) return s;
-    const nlohmann::json j = nlohmann::json::parse(std::string((const char*)b.data(), b.size()), nullptr, false);
-    if (j.is_discarded()) return Status::error(path + ": not valid glTF JSON");
+    std::string text((const char*)b.data(), b.size());
+    if (b.size() >= 20 && std::memcmp(b.data(), "glTF", 4) == 0) {
+        uint32_t length = 0;
+        std::memcpy(&length, b.data() + 12, 4);
+        if (std::memcmp(b.data() + 16, "JSON", 4) != 0 || length > b.size() - 20) return Status::error(path + ": no JSON chunk in the GLB");
+        text.assign((const char*)b.data() + 20, length);
+    }
+    out = nlohmann::json::parse(text, nullptr, false);
+    if (out.is_discarded() || !out.is_object()) return Status::error(path + ": not valid glTF JSON");
+    return {};
+}
+
+// The page's glTF loader has no Draco decoder: such characters are refused here, not in the browser.
+Status check_gltf_extensions(const std::string& path, const nlohmann::json& j) {
+    for (const char* list : {"extensionsUsed", "extensionsRequired"})
+        if (j.contains(list) && j[list].is_array())
+            for (const auto& e : j[list])
+                if (e == "KHR_draco_mesh_compression")
+                    return Status::error(path + " uses KHR_draco_mesh_compression, which the studio page cannot decode: "
+                                                "give it the uncompressed character (the bake reads either)");
+    return {};
+}
+
+// A .gltf's own files (buffers and images by relative URI), to copy beside it.
+Status gltf_side_files(const std::string& path, const nlohmann::json& j, std::vector<std::string>& out) {
     for (const char* list : {"buffers", "images"})
         if (j.contains(list) && j[list].is_array())
             for (const auto& e : j[list])
@@ -129,8 +153,13 @@ Status write_studio(const StudioOptions& o, StudioResult& result) {
             return Status::error("studio: " + o.clip + ": not a valid breath clip (.pnc): " + pn_result_message(r));
     }
     std::vector<std::string> side;
-    if (ext == ".gltf")
-        if (Status s = gltf_side_files(o.character, side); !s) return Status::error("studio: " + s.message());
+    if (converted.empty()) {
+        nlohmann::json j;
+        if (Status s = gltf_json(o.character, j); !s) return Status::error("studio: " + s.message());
+        if (Status s = check_gltf_extensions(o.character, j); !s) return Status::error("studio: " + s.message());
+        if (ext == ".gltf")
+            if (Status s = gltf_side_files(o.character, j, side); !s) return Status::error("studio: " + s.message());
+    }
 
     std::vector<uint32_t> affected(pn_baked_affected_count(&baked));
     pn_baked_affected_indices(&baked, affected.data(), (uint32_t)affected.size());

@@ -11,6 +11,7 @@
 
 #include "pneuma/baker/baked_writer.hpp"
 #include "pneuma/baker/character.hpp"
+#include "pneuma/baker/gltf_export.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/studio.hpp"
 #include "pneuma/baker/synthetic_asset.hpp"
@@ -58,7 +59,7 @@ std::string page_dir(const pneuma_test::TempDir& dir) {
 
 }  // namespace
 
-TEST_CASE("studio: refuses a missing page, a character of another vertex count, a bad asset or clip") {
+TEST_CASE("studio: refuses a missing page, a character of another vertex count, a bad asset or clip, a Draco GLB") {
     pneuma_test::TempDir dir("pneuma-studio");
     const Pair p = make_pair(dir);
     pb::StudioOptions o;
@@ -91,6 +92,22 @@ TEST_CASE("studio: refuses a missing page, a character of another vertex count, 
     s = pb::write_studio(o, r);
     REQUIRE(!s);
     CHECK(s.message().find("hero.pnb: not a valid breath clip") != std::string::npos);
+    o.clip.clear();
+    {  // the same character as a Draco-compressed GLB: the bake reads it, the page could not
+        pb::Character ch;
+        REQUIRE(pb::import_character(p.character, {}, ch));
+        pb::GltfScene scene;
+        scene.character = &ch;
+        pb::GltfExportOptions go;
+        go.draco = true;
+        std::vector<uint8_t> glb;
+        REQUIRE(pb::write_character_gltf(scene, go, glb));
+        REQUIRE(pb::write_file_atomic(dir / "draco.glb", std::span<const uint8_t>(glb)));
+    }
+    o.character = dir / "draco.glb";
+    s = pb::write_studio(o, r);
+    REQUIRE(!s);
+    CHECK(s.message().find("draco.glb uses KHR_draco_mesh_compression") != std::string::npos);
     CHECK(!std::filesystem::exists(dir / "out"));  // nothing written before the inputs are checked
 }
 

@@ -92,12 +92,19 @@ async function main() {
   const clip = () => (state.source === 'clip' && clipIndex >= 0 ? clips[clipIndex] : null);
   // The length of what plays: the clip's, or the keyed trajectory's (state.duration).
   const duration = () => (clip() ? clip().clip.duration : state.duration);
-  // The trajectory at time t: [v (L, rest-relative), s].
-  const at = t => {
+  // The trajectory at time t: [v (L, rest-relative), s], into `out` (the frame loop passes one
+  // array it keeps, so a frame allocates nothing).
+  const at = (t, out = [0, 0]) => {
     const c = clip();
-    if (!c) return [state.v.evaluate(t), Math.min(1, Math.max(0, state.s.evaluate(t)))];
-    const o = c.clip.sample(t, state.loop);
-    return [o.v, shareOverride ? value('share') : o.s];
+    if (!c) {
+      out[0] = state.v.evaluate(t);
+      out[1] = Math.min(1, Math.max(0, state.s.evaluate(t)));
+    } else {
+      const o = c.clip.sample(t, state.loop);
+      out[0] = o.v;
+      out[1] = shareOverride ? value('share') : o.s;
+    }
+    return out;
   };
 
   const timeline = new Timeline($('timeline'), {
@@ -117,7 +124,7 @@ async function main() {
     time = Math.min(time, duration());
     if (!redraw) return;  // a key being dragged: the timeline redraws itself, ranges stay put
     timeline.setModel({curves: {v: state.v, s: state.s}, duration: duration(), editable: !c, clip: c ? c.samples : null});
-    rescaleHeat();
+    if (!dragging) rescaleHeat();  // a slider being dragged: at its 'change'
   }
 
   // ---- Controls --------------------------------------------------------------------------
@@ -243,7 +250,8 @@ async function main() {
   for (const n of manifest.notes || []) console.info('studio: ' + n);
 
   // ---- The frame loop ----------------------------------------------------------------------
-  let last = performance.now(), current = [0, 0], maxDelta = 0;
+  let last = performance.now(), maxDelta = 0;
+  const current = [0, 0];
   const readout = {t: $('r-t'), v: $('r-v'), s: $('r-s'), d: $('r-d')};
   view.renderer.setAnimationLoop(now => {
     const dt = Math.min(0.1, (now - last) / 1000);
@@ -255,8 +263,8 @@ async function main() {
         else { time = duration(); setPlaying(false); }
       }
     }
-    current = at(time);
-    const [v, s] = current;
+    at(time, current);
+    const v = current[0], s = current[1];
     const deltas = baked.evaluateSparse(s, v);
     let m2 = 0;
     for (let i = 0; i < deltas.length; i += 3) m2 = Math.max(m2, deltas[i] * deltas[i] + deltas[i + 1] * deltas[i + 1] + deltas[i + 2] * deltas[i + 2]);
