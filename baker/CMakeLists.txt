@@ -28,7 +28,7 @@ add_library(pneuma_baker STATIC baker.cpp clip_gltf.cpp
   synth_corpus.cpp mesh_import.cpp gltf_mesh_read.cpp pictures.cpp
   shape_fitter.cpp breathscape.cpp learn.cpp training_report.cpp svg.cpp mesh_io.cpp corpus_dir.cpp
   tinygltf_impl.cpp gltf_import.cpp obj_import.cpp character_import.cpp joint_map.cpp
-  gltf_export.cpp morph_targets.cpp preview.cpp
+  gltf_export.cpp gltf_animations.cpp morph_targets.cpp preview.cpp
   bake.cpp bake_geometry.cpp poisson.cpp synthetic_model.cpp learned_view.cpp bake_clip.cpp demo.cpp studio.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 # tinygltf is compiled here (tinygltf_impl.cpp) with Draco decoding, not Debian's libtinygltf

@@ -1360,7 +1360,7 @@ Status bake_to_files(const BreathingModelView& model, const std::string& charact
         GltfExportOptions go = outputs.gltf_options;
         const bool glb = outputs.gltf.size() >= 4 && outputs.gltf.substr(outputs.gltf.size() - 4) == ".glb";
         go.binary = glb;
-        if (Status s = write_character_gltf(scene, go, gltf); !s) return Status::error(outputs.gltf + ": " + s.message());
+        if (Status s = write_character_gltf(scene, go, gltf, &out.report.notes); !s) return Status::error(outputs.gltf + ": " + s.message());
     }
     // Heat maps at maximum inhale from the written asset, on one colour scale.
     std::vector<float> chest_d, stomach_d;

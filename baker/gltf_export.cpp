@@ -1,6 +1,6 @@
 // glTF 2.0 / GLB and OBJ output of a character (gltf_export.hpp): the file's node hierarchy and
-// skins, its own mesh-space vertex values, breathing morph targets mapped into mesh space and a
-// weights animation.
+// skins, its own mesh-space vertex values, breathing morph targets mapped into mesh space, and the
+// file's animations with the breathing weights animation (gltf_animations.cpp).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "character_internal.hpp"
+#include "gltf_animations.hpp"
 #include "gltf_materials.hpp"
 #include "pneuma/baker/gltf_export.hpp"
 #include "pneuma/baker/io.hpp"
@@ -155,14 +156,12 @@ Status draco_encode(const std::vector<float>& pos, const std::vector<float>& nrm
     return {};
 }
 
-}  // namespace
-
-Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& options, std::vector<uint8_t>& out) {
-    out.clear();
-    if (!scene.character) return Status::error("glTF export: no character");
+// The scene's inputs agree with the character and each other; `at` names the character.
+Status check_scene(const GltfScene& scene, const GltfExportOptions& options, const std::string& at) {
     const Character& c = *scene.character;
     const uint32_t N = c.vertex_count();
-    const std::string at = "glTF export of " + c.source;
+    const MorphTargets* mt = scene.targets;
+    size_t T = 0;
     for (int bits : {options.draco_position_bits, options.draco_normal_bits, options.draco_texcoord_bits})
         if (bits < 0 || bits > 30) return Status::error(at + ": Draco quantization bits must be 0 (lossless) .. 30");
     if (options.sparse_targets) return Status::error(at + ": sparse morph targets are not implemented yet");
@@ -173,8 +172,6 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
         return Status::error(at + ": positions has " + itos(scene.positions->size() / 3) + " vertices, the character " + itos(N));
     if (scene.normals && scene.normals->size() != size_t(N) * 3)
         return Status::error(at + ": normals has " + itos(scene.normals->size() / 3) + " vertices, the character " + itos(N));
-    const MorphTargets* mt = scene.targets;
-    size_t T = 0;
     if (mt) {
         T = mt->positions.size();
         if (mt->names.size() != T || mt->default_weights.size() != T || (!mt->normals.empty() && mt->normals.size() != T))
@@ -189,13 +186,12 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
             return Status::error(at + ": animation: " + itos(scene.animation->weights.size()) + " weights for " +
                                  itos(scene.animation->times.size()) + " frames of " + itos(T) + " targets");
     }
+    return {};
+}
 
-    tinygltf::Model model;
-    std::vector<unsigned char> bytes;
-    Builder b{model, bytes};
-    model.asset.version = "2.0";
-    model.asset.generator = options.generator;
-
+// The file's nodes (same indices) and skins as read, and its materials, textures, samplers and
+// images unchanged (images into our buffer).
+void copy_scene_graph(const Character& c, Builder& b, tinygltf::Model& model) {
     // Nodes as read.
     for (const CharacterNode& n : c.nodes) {
         tinygltf::Node o;
@@ -245,6 +241,27 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
             if (std::find(model.extensionsRequired.begin(), model.extensionsRequired.end(), e) == model.extensionsRequired.end())
                 model.extensionsRequired.push_back(e);
     }
+}
+
+}  // namespace
+
+Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& options, std::vector<uint8_t>& out,
+                            std::vector<std::string>* notes) {
+    out.clear();
+    if (!scene.character) return Status::error("glTF export: no character");
+    const Character& c = *scene.character;
+    const std::string at = "glTF export of " + c.source;
+    if (Status s = check_scene(scene, options, at); !s) return s;
+    const MorphTargets* mt = scene.targets;
+    const size_t T = mt ? mt->positions.size() : 0;
+
+    tinygltf::Model model;
+    std::vector<unsigned char> bytes;
+    Builder b{model, bytes};
+    model.asset.version = "2.0";
+    model.asset.generator = options.generator;
+
+    copy_scene_graph(c, b, model);
     // OBJ characters have no nodes: one synthetic root node holds the mesh.
     const bool synthetic_root = c.nodes.empty();
     if (synthetic_root) {
@@ -367,25 +384,16 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
         model.meshes[node_mesh[ni]].primitives.push_back(std::move(p));
     }
 
-    if (scene.animation) {
-        const MorphAnimation& an = *scene.animation;
-        tinygltf::Animation a;
-        a.name = an.name;
-        tinygltf::AnimationSampler s;
-        s.input = b.floats(an.times, 1, TINYGLTF_TYPE_SCALAR, true, 0);
-        s.output = b.floats(an.weights, 1, TINYGLTF_TYPE_SCALAR, false, 0);
-        s.interpolation = "LINEAR";
-        a.samplers.push_back(s);
-        for (size_t ni = 0; ni < node_mesh.size(); ++ni) {
-            if (node_mesh[ni] < 0) continue;
-            tinygltf::AnimationChannel ch;
-            ch.sampler = 0;
-            ch.target_node = (int)ni;
-            ch.target_path = "weights";
-            a.channels.push_back(ch);
-        }
-        model.animations.push_back(a);
-    }
+    AnimationWrite aw;
+    aw.source = c.gltf_animations.get();
+    aw.breathing = scene.animation;
+    aw.target_count = T;
+    aw.mode = options.breathing_animation;
+    if (T > 0)
+        for (size_t ni = 0; ni < node_mesh.size(); ++ni)
+            if (node_mesh[ni] >= 0) aw.target_nodes.push_back((int)ni);
+    if (Status s = write_gltf_animations(aw, [&](const void* d, size_t n) { return b.view(d, n, 0); }, model, notes); !s)
+        return Status::error(at + ": " + s.message());
 
     if (options.draco) {
         model.extensionsUsed.push_back("KHR_draco_mesh_compression");
@@ -410,7 +418,8 @@ Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& opt
     return {};
 }
 
-Status save_character_gltf(const std::string& path, const GltfScene& scene, GltfExportOptions options) {
+Status save_character_gltf(const std::string& path, const GltfScene& scene, GltfExportOptions options,
+                           std::vector<std::string>* notes) {
     const auto ends = [&](const char* e) {
         const size_t n = std::strlen(e);
         return path.size() >= n && std::equal(path.end() - n, path.end(), e, [](char a, char b) { return std::tolower(a) == b; });
@@ -422,7 +431,7 @@ Status save_character_gltf(const std::string& path, const GltfScene& scene, Gltf
     else
         return Status::error(path + ": a glTF output must end in .glb or .gltf");
     std::vector<uint8_t> bytes;
-    if (Status s = write_character_gltf(scene, options, bytes); !s) return Status::error(path + ": " + s.message());
+    if (Status s = write_character_gltf(scene, options, bytes, notes); !s) return Status::error(path + ": " + s.message());
     return write_file_atomic(path, bytes);
 }
 

@@ -21,6 +21,7 @@
 
 #include "tinygltf_include.hpp"
 #include "character_internal.hpp"
+#include "gltf_animations.hpp"
 #include "gltf_materials.hpp"
 #include "pneuma/baker/render.hpp"
 #include "pneuma/baker/io.hpp"
@@ -572,6 +573,15 @@ Status import_gltf(std::span<const uint8_t> bytes, const std::string& name, cons
         for (double v : c.scale) if (!std::isfinite(v)) return Status::error(name + ": nodes[" + itos(i) + "].scale: not finite");
     }
     if (Status s = resolve_hierarchy(out.nodes, name); !s) return s;
+
+    // The file's animations, for the glTF writer (what cannot be kept is a warning, not an error:
+    // the geometry and skeleton are what the bake needs).
+    if (!model.animations.empty()) {
+        auto set = std::make_shared<GltfAnimationSet>();
+        read_gltf_animations(model, out.nodes, *set);
+        for (const std::string& n : set->notes) out.warnings.push_back(name + ": " + n);
+        out.gltf_animations = std::move(set);
+    }
 
     // Scene roots.
     const int scene = model.defaultScene >= 0 ? model.defaultScene : (model.scenes.empty() ? -1 : 0);

@@ -54,7 +54,7 @@ Status deform_character(const Character& c, const pn_baked& baked, const Preview
 }
 
 Status preview_to_file(const std::string& asset_path, const std::string& character_path, const std::string& out_path,
-                       const PreviewOptions& o, const ImportOptions& import_options) {
+                       const PreviewOptions& o, const ImportOptions& import_options, std::vector<std::string>* notes) {
     AlignedBytes bytes;
     if (Status s = read_file(asset_path, bytes); !s) return s;
     pn_baked baked;
@@ -71,7 +71,7 @@ Status preview_to_file(const std::string& asset_path, const std::string& charact
     scene.character = &c;
     scene.positions = &pos;
     scene.normals = &nrm;
-    return save_character_gltf(out_path, scene, {});
+    return save_character_gltf(out_path, scene, {}, notes);
 }
 
 }  // namespace pneuma::baker

@@ -6,24 +6,17 @@
 # (The page in a real browser: scripts/check-browser.sh.)
 # usage: scripts/check-demo.sh DEMO_DIR [NPM_DIR]
 # Exits 77 (CTest SKIP) when node/npm are missing or the install fails (offline); under CI=true
-# that is a failure (scripts/skip.sh).
+# that is a failure (scripts/skip.sh, scripts/npm-packages.sh).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 source "$here/scripts/skip.sh"
+source "$here/scripts/npm-packages.sh"
 demo="${1:?usage: scripts/check-demo.sh DEMO_DIR [NPM_DIR]}"
 npm_dir="${2:-$here/build/npm-three}"
 for f in default_breathing.glb second_breathing.glb; do
   [ -f "$demo/$f" ] || { echo "check-demo: $demo/$f not found (run pneuma-bake demo --out $demo first)"; exit 1; }
 done
-if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
-  skip "node and npm are needed (apt-get install nodejs npm)"
-fi
-if [ ! -f "$npm_dir/node_modules/three/build/three.module.js" ] || [ ! -f "$npm_dir/node_modules/gltf-validator/package.json" ]; then
-  mkdir -p "$npm_dir"
-  if ! npm install --prefix "$npm_dir" --no-save --no-audit --no-fund three@0.160 gltf-validator@2.0.0-dev.3.10 >"$npm_dir/install.log" 2>&1; then
-    skip "npm install three gltf-validator failed (offline?), see $npm_dir/install.log"
-  fi
-fi
+npm_packages "$npm_dir" three@0.160 gltf-validator@2.0.0-dev.3.10
 # ES modules resolve 'three' from node_modules beside the script.
 cp "$here/tests/demo_glb_check.mjs" "$npm_dir/"
 node "$npm_dir/demo_glb_check.mjs" "$demo/default_breathing.glb" "$demo/second_breathing.glb"

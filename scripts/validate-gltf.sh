@@ -9,6 +9,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 source "$here/scripts/skip.sh"
+source "$here/scripts/npm-packages.sh"
 npm_dir="$here/build/npm"
 if [ "${1:-}" = "--npm-dir" ]; then npm_dir="$2"; shift 2; fi
 install_only=0
@@ -16,24 +17,6 @@ if [ "${1:-}" = "--install" ]; then install_only=1; shift; fi
 if [ "$install_only" = 0 ] && [ $# -eq 0 ]; then
   echo "usage: scripts/validate-gltf.sh [--npm-dir NPM_DIR] FILE.glb|FILE.gltf... | --install"; exit 2
 fi
-if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
-  skip "node and npm are needed for the glTF validator (apt-get install nodejs npm)"
-fi
-if [ ! -f "$npm_dir/node_modules/gltf-validator/package.json" ]; then
-  mkdir -p "$npm_dir"
-  exec 9>"$npm_dir/install.lock"
-  flock 9
-  if [ ! -f "$npm_dir/node_modules/gltf-validator/package.json" ]; then
-    if [ -f "$npm_dir/install.failed" ] && [ -z "$(find "$npm_dir/install.failed" -mmin +60)" ]; then
-      skip "npm install gltf-validator failed less than an hour ago (offline?), see $npm_dir/install.log"
-    fi
-    if ! npm install --prefix "$npm_dir" --no-save --no-audit --no-fund gltf-validator@2.0.0-dev.3.10 >"$npm_dir/install.log" 2>&1; then
-      touch "$npm_dir/install.failed"
-      skip "npm install gltf-validator failed (offline?), see $npm_dir/install.log"
-    fi
-    rm -f "$npm_dir/install.failed"
-  fi
-  exec 9>&-
-fi
+npm_packages "$npm_dir" gltf-validator@2.0.0-dev.3.10
 [ "$install_only" = 1 ] && exit 0
 NODE_PATH="$npm_dir/node_modules" node "$here/tests/gltf_validate.cjs" "$@"

@@ -20,12 +20,17 @@ doctest_discover_tests(pneuma_tests TEST_PREFIX "runtime: ")
 set(_gltf_validator PNEUMA_VALIDATE_GLTF="${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh" PNEUMA_NPM_DIR="${CMAKE_BINARY_DIR}/npm")
 if(PNEUMA_BUILD_BAKER)
   find_package(nlohmann_json 3.11 CONFIG REQUIRED)
-  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp test_studio.cpp)
+  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp test_studio.cpp
+    test_gltf_animation.cpp)
   target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker nlohmann_json::nlohmann_json doctest::doctest)
+  # The character's walk and the breathing played in three.js (test_gltf_animation.cpp:
+  # scripts/check-gltf-animation.sh, npm three installed into build/npm-three on first use).
   target_compile_definitions(pneuma_tool_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator})
+    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator}
+    PNEUMA_CHECK_GLTF_ANIMATION="${PROJECT_SOURCE_DIR}/scripts/check-gltf-animation.sh"
+    PNEUMA_NPM_THREE_DIR="${CMAKE_BINARY_DIR}/npm-three")
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
 

@@ -1,4 +1,5 @@
-// pneuma-bake bake --model M --character C --out O.pnb [--gltf O.glb] [--clip breath.pnc|breath.csv] ...
+// pneuma-bake bake --model M --character C --out O.pnb [--gltf O.glb] [--clip breath.pnc|breath.csv]
+//                   [--breathing-animation separate|merge] ...
 #include <cstdio>
 #include <string>
 
@@ -52,7 +53,8 @@ Runner cmd_bake(CLI::App& app) {
         "any scale and axes; T- or A-pose), transfers the breathing bases onto its vertices, calibrates them so that\n"
         "the volume change is v litres and the chest share is s, maps the breathing pose onto its joints, and writes\n"
         "the runtime asset. Optionally also the character as glTF with breathing morph targets (and a weights\n"
-        "animation playing a breath clip) and a report with heat maps. Progress on stderr, then the report's text.\n"
+        "animation playing a breath clip, beside the character's own animations, which it keeps) and a report with\n"
+        "heat maps. Progress on stderr, then the report's text.\n"
         "Guide: docs/artists.md.\n");
     auto a = std::make_shared<BakeArgs>();
     a->sparsity_mm = a->o.sparsity_tolerance_m * 1e3f;
@@ -65,7 +67,7 @@ Runner cmd_bake(CLI::App& app) {
         ->type_name("C.glb")->required()->group(io);
     app.add_option("--out", a->outs.pnb, "the runtime asset to write")->type_name("O.pnb")->required()->group(io);
     app.add_option("--gltf", a->outs.gltf, "also write the character with breathing morph targets (.glb or .gltf); it keeps "
-                   "its materials, textures, UVs and skin")->type_name("O.glb")->group(io);
+                   "its materials, textures, UVs, skin and animations")->type_name("O.glb")->group(io);
     app.add_option("--clip", a->clip, "breath clip the glTF animates (morph weights): a .pnc of pneuma-bake clip or breath, "
                    "keyed at 30 frames/s, or CSV rows time_s,s,v (seconds, chest share, litres)")->type_name("breath.pnc")->group(io);
     app.add_option("--report", a->report, "write PREFIX.json, PREFIX.txt and heat maps PREFIX_chest.png, PREFIX_stomach.png")
@@ -104,6 +106,11 @@ Runner cmd_bake(CLI::App& app) {
         ->type_name("S")->check(in_range(0, 1))->group(gltf);
     app.add_option("--k", a->outs.morph.k, "only the first K bases (most important first) become morph targets")
         ->type_name("K")->check(at_least(1))->default_str("all")->group(gltf);
+    add_choice(app, "--breathing-animation", a->outs.gltf_options.breathing_animation,
+               {{"separate", baker::BreathingAnimationMode::Separate}, {"merge", baker::BreathingAnimationMode::Merge}},
+               "where the --clip animation goes beside the character's own animations (its walk): its own animation "
+               "'breathing', played at the same time, or merged into each of them, looped over that animation's duration")
+        ->group(gltf);
     app.add_flag("--draco", a->outs.gltf_options.draco, "Draco-compress the glTF's attributes and indices (morph targets stay plain)")
         ->group(gltf);
     return [a] {

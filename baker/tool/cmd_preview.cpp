@@ -1,5 +1,7 @@
 // pneuma-bake preview --asset A.pnb --character C.glb --s S --v V --out posed.obj|.glb
+#include <cstdio>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "pneuma/baker/preview.hpp"
@@ -11,7 +13,7 @@ Runner cmd_preview(CLI::App& app) {
         "write the character as the runtime deforms it at (s, v)\n\n"
         "Loads a baked asset and the character it was baked from, evaluates the weights w(s, v) and the deltas\n"
         "exactly as an engine does (pn_weights, pn_evaluate), and writes the deformed character: OBJ in the file's\n"
-        "frame, or glTF/GLB. For checking a bake in a viewer or DCC tool.\n");
+        "frame, or glTF/GLB (with the character's own animations). For checking a bake in a viewer or DCC tool.\n");
     struct Args {
         std::string asset, character, out;
         baker::PreviewOptions o;
@@ -24,7 +26,9 @@ Runner cmd_preview(CLI::App& app) {
         ->type_name("S")->check(finite());
     app.add_option("--v", a->o.v, "volume change from rest, litres (clamped to the asset's range)")->type_name("V")->check(finite());
     return [a] {
-        if (baker::Status s = baker::preview_to_file(a->asset, a->character, a->out, a->o); !s) return fail(s.message());
+        std::vector<std::string> notes;
+        if (baker::Status s = baker::preview_to_file(a->asset, a->character, a->out, a->o, {}, &notes); !s) return fail(s.message());
+        for (const std::string& n : notes) std::fprintf(stderr, "note: %s\n", n.c_str());
         return 0;
     };
 }

@@ -22,7 +22,8 @@
 namespace pneuma::baker {
 
 namespace detail {
-struct GltfMaterialSet;  // tinygltf materials, textures, samplers and images (baker-private)
+struct GltfMaterialSet;   // tinygltf materials, textures, samplers and images (baker-private)
+struct GltfAnimationSet;  // tinygltf animations with their keyframe bytes (baker-private)
 }
 
 enum class CharacterFormat { Gltf, Glb, Obj };
@@ -111,6 +112,10 @@ struct Character {
     // decoded), which the glTF writer carries to its output unchanged, together with each
     // primitive's `material` and TEXCOORD_0. Null for OBJ and for characters built in code.
     std::shared_ptr<const detail::GltfMaterialSet> gltf_materials;
+    // glTF input: the file's animations (samplers, channels, interpolation and keyframe bytes as
+    // read; channels that are not valid glTF 2.0 left out, with a warning), which the glTF writer
+    // carries to its output. Channels target indices of `nodes`. Null when the file has none.
+    std::shared_ptr<const detail::GltfAnimationSet> gltf_animations;
 
     RestPose rest_pose = RestPose::Unknown;
     float arm_angle_deg = 0.f;     // upper arm below the horizontal, averaged over both arms

@@ -1,6 +1,7 @@
 // glTF 2.0 / GLB output of a character with breathing as morph targets and a weights
-// animation, optionally Draco compressed (morph targets then stay plain accessors in the
-// decoded vertex order: the sequential Draco method keeps the order). docs/characters.md.
+// animation beside (or merged into) the character's own animations, optionally Draco compressed
+// (morph targets then stay plain accessors in the decoded vertex order: the sequential Draco
+// method keeps the order). docs/characters.md.
 #pragma once
 
 #include <cstdint>
@@ -57,8 +58,17 @@ struct MorphAnimation {
 Status breathing_animation(const pn_baked& baked, const MorphTargetOptions& options, std::span<const BreathSample> series,
                            MorphAnimation& out);
 
+// Where the breathing weights animation goes when the character has animations of its own (a glTF
+// character's walk, say), which the output keeps with their keyframe bytes unchanged.
+enum class BreathingAnimationMode {
+    Separate,  // its own animation (MorphAnimation::name, "breathing") after the character's: play both at once
+    Merge      // a weights sampler and channels added to each of the character's animations, the breathing
+               // clip looped over that animation's duration (its last keyframe time)
+};
+
 struct GltfExportOptions {
     bool binary = true;          // GLB; false writes .gltf JSON with the buffer as a data URI
+    BreathingAnimationMode breathing_animation = BreathingAnimationMode::Separate;
     bool draco = false;          // KHR_draco_mesh_compression of attributes and indices
     int draco_position_bits = 16, draco_normal_bits = 10, draco_texcoord_bits = 12;  // 0 = lossless
     bool sparse_targets = false; // morph targets as sparse accessors (only moving vertices)
@@ -78,12 +88,20 @@ struct GltfScene {
 // Writes the scene as glTF/GLB bytes in the character's original frame: the node hierarchy and
 // skins as read, one mesh per node instance with that node's primitives, each primitive with
 // POSITION, NORMAL, TEXCOORD_0 and JOINTS_0/WEIGHTS_0 where present, morph-target deltas mapped
-// into each primitive's mesh space. Deterministic (same input, same bytes).
-Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& options, std::vector<uint8_t>& out);
+// into each primitive's mesh space. The character's own animations (glTF input) come first, in
+// file order, every translation, rotation and scale channel with its sampler's interpolation and
+// keyframe bytes as read; the breathing animation follows (or is merged into each, see
+// BreathingAnimationMode). The file's morph-weights channels are dropped (its morph targets are
+// not carried over; on a mesh with breathing targets they would conflict with the breathing).
+// `notes`, when given, receives what was dropped and why and what was kept, for reports.
+// Deterministic (same input, same bytes).
+Status write_character_gltf(const GltfScene& scene, const GltfExportOptions& options, std::vector<uint8_t>& out,
+                            std::vector<std::string>* notes = nullptr);
 
 // write_character_gltf, then write_file_atomic(path). `options.binary` follows the extension
 // (.glb / .gltf).
-Status save_character_gltf(const std::string& path, const GltfScene& scene, GltfExportOptions options);
+Status save_character_gltf(const std::string& path, const GltfScene& scene, GltfExportOptions options,
+                           std::vector<std::string>* notes = nullptr);
 
 // Writes the character as OBJ (one `o` per primitive, v/vn per flattened vertex, triangles) in
 // the original file frame (after node transforms), or in the normalised frame when asked.

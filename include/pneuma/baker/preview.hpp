@@ -22,8 +22,10 @@ Status deform_character(const Character& c, const pn_baked& baked, const Preview
                         std::vector<float>& positions, std::vector<float>* normals);
 
 // Loads the asset and the character, deforms it and writes `out_path` (.obj or .glb/.gltf)
-// through write_file_atomic, in the character's original frame.
+// through write_file_atomic, in the character's original frame. glTF output keeps the
+// character's own animations as write_character_gltf does (its notes go to `notes`).
 Status preview_to_file(const std::string& asset_path, const std::string& character_path, const std::string& out_path,
-                       const PreviewOptions& options, const ImportOptions& import_options = {});
+                       const PreviewOptions& options, const ImportOptions& import_options = {},
+                       std::vector<std::string>* notes = nullptr);
 
 }  // namespace pneuma::baker
