@@ -449,29 +449,42 @@ void check_both_modes(const std::string& label, const std::vector<uint8_t>& sour
 }  // namespace
 
 TEST_CASE("bake: glTF output keeps a generated skinned character's animations (LINEAR, STEP, CUBICSPLINE, sparse), breathing separate or merged") {
-    const BreathingModelView m = make_synthetic_model();
-    const BreathingModelView body = pneuma_test::skinned_test_body();
+    // Made and baked once for all subcases (doctest runs the case body again for each).
+    struct Baked {
+        std::vector<uint8_t> source;
+        std::string path;
+        Character c;
+        BakeResult r;
+    };
+    static const Baked baked = [] {
+        Baked b;
+        b.source = animated_character(pneuma_test::skinned_test_body());
+        b.path = (source_dir() / "animated_source.glb").string();
+        REQUIRE(write_file_atomic(b.path, b.source));
+        REQUIRE(import_character(b.path, {}, b.c));
+        REQUIRE(bake_character(make_synthetic_model(), b.c, {}, {}, b.r));
+        return b;
+    }();
+    const std::vector<uint8_t>& source = baked.source;
+    const std::string& path = baked.path;
+    const Character& c = baked.c;
+    const BakeResult& r = baked.r;
     const fs::path dir = out_dir();
-    const std::vector<uint8_t> source = animated_character(body);
-    const std::string path = (source_dir() / "animated_source.glb").string();
-    REQUIRE(write_file_atomic(path, source));
-    Character c;
-    REQUIRE(import_character(path, {}, c));
-    BakeResult r;
-    REQUIRE(bake_character(m, c, {}, {}, r));
-    std::vector<std::string> notes, mnotes;
-    check_both_modes("animated", source, c, r.pnb, {0, 1}, notes, mnotes);
-    for (const std::string& n : notes) MESSAGE("note: " << n);
-    // The walk's weights channel on the body (which gets the breathing targets) is dropped with
-    // the reason; the Face animation, nothing but a weights channel, goes with it.
-    CHECK(has_note(notes, "animations[0] 'Walk'", "weights channel of node 20 is dropped: the node's mesh gets the breathing"));
-    CHECK(has_note(notes, "animations[2] 'Face' left out"));
-    CHECK(has_note(notes, "2 animation(s) of the character kept (6 channels, breathing as its own animation)"));
-    // Merged, a walk that is not a whole number of breaths long restarts the breath where it loops.
-    CHECK(has_note(mnotes, "animations[0] 'Walk' (2.00 s) holds 2.50 loops of the 0.80 s breathing clip"));
-    CHECK(has_note(mnotes, "animations[1] 'Idle' (3.30 s) holds 4.12 loops"));
-    CHECK(has_note(mnotes, "2 animation(s) of the character kept (6 channels, each with the breathing weights merged in)"));
 
+    SUBCASE("both modes: the source channels byte for byte, the breathing separate or merged, and the notes") {
+        std::vector<std::string> notes, mnotes;
+        check_both_modes("animated", source, c, r.pnb, {0, 1}, notes, mnotes);
+        for (const std::string& n : notes) MESSAGE("note: " << n);
+        // The walk's weights channel on the body (which gets the breathing targets) is dropped with
+        // the reason; the Face animation, nothing but a weights channel, goes with it.
+        CHECK(has_note(notes, "animations[0] 'Walk'", "weights channel of node 20 is dropped: the node's mesh gets the breathing"));
+        CHECK(has_note(notes, "animations[2] 'Face' left out"));
+        CHECK(has_note(notes, "2 animation(s) of the character kept (6 channels, breathing as its own animation)"));
+        // Merged, a walk that is not a whole number of breaths long restarts the breath where it loops.
+        CHECK(has_note(mnotes, "animations[0] 'Walk' (2.00 s) holds 2.50 loops of the 0.80 s breathing clip"));
+        CHECK(has_note(mnotes, "animations[1] 'Idle' (3.30 s) holds 4.12 loops"));
+        CHECK(has_note(mnotes, "2 animation(s) of the character kept (6 channels, each with the breathing weights merged in)"));
+    }
     SUBCASE("Draco: the animations come through unchanged") {
         const std::vector<uint8_t> d = breathing_gltf(c, r.pnb, periodic_clip(), BreathingAnimationMode::Separate, true, nullptr);
         REQUIRE(write_file_atomic((dir / "animated_draco.glb").string(), d));
