@@ -405,10 +405,7 @@ TEST_CASE("real belt recordings: rate against an independent count, fit and comp
     int found = 0;
     for (const char* name : {"respiration/bio_eventrelated_100hz.csv", "respiration/bio_resting_5min_100hz.csv"}) {
         const std::string path = shared_data(name);
-        if (path.empty()) {
-            pneuma_test::skip("../shared/data/" + std::string(name) + " is absent");
-            continue;
-        }
+        if (path.empty()) continue;  // only the recordings present; none at all is a skip below
         ++found;
         check_real_recording(path);
     }
