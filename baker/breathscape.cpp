@@ -1,6 +1,7 @@
 // BreathSCAPE forward (paper eq. 4) and the SCAPE Poisson step it ends with.
 #include "pneuma/baker/breathscape.hpp"
 
+#include "pneuma/baker/bake.hpp"
 #include "pneuma/baker/poisson.hpp"
 
 #include <Eigen/Dense>
@@ -49,12 +50,25 @@ void PoissonSolver::solve(const double* g, double* out) const {
     for (size_t i = 0; i < im.V * 3; ++i) out[i] = im.rest[i] + u[i];
 }
 
+BreathScape::BreathScape() = default;
+BreathScape::~BreathScape() = default;
+
 Status BreathScape::init(const LearnedModel& model) {
     model_ = &model;
-    return solver_.init(model.mesh);
+    if (Status s = solver_.init(model.mesh); !s) return s;
+    const TemplateMesh& m = model.mesh;
+    const std::vector<uint8_t> held = held_template_vertices(m.vertices, m.triangles, m.part, m.part_names);
+    std::vector<uint32_t> fixed;
+    for (size_t v = 0; v < held.size(); ++v)
+        if (held[v]) fixed.push_back((uint32_t)v);
+    breathing_ = std::make_unique<DisplacementPoisson>();
+    if (Status s = breathing_->init(m.vertices, m.triangles, m.anchor, fixed); !s) return Status::error("poisson: " + s.message());
+    return {};
 }
 
-void BreathScape::gradients(const BreathParams& p, std::vector<double>& out) const {
+void BreathScape::gradients(const BreathParams& p, std::vector<double>& out) const { matrices(p, true, out); }
+
+void BreathScape::matrices(const BreathParams& p, bool breathing, std::vector<double>& out) const {
     const LearnedModel& m = *model_;
     const size_t F = m.mesh.triangle_count(), P = m.part_count(), M = m.basis_count;
     const double g = std::clamp(p.gender, 0.0, 1.0);
@@ -73,7 +87,8 @@ void BreathScape::gradients(const BreathParams& p, std::vector<double>& out) con
         for (int k = 0; k < 9; ++k) {
             double d = p.intrinsic_shape ? (double)p.intrinsic_shape[t * 9 + k]
                                          : m.mean_shape[0][t * 9 + k] + g * ((double)m.mean_shape[1][t * 9 + k] - m.mean_shape[0][t * 9 + k]);
-            for (size_t b = 0; b < M; ++b) d += w[b] * m.bases[(b * F + t) * 9 + k];
+            if (breathing)
+                for (size_t b = 0; b < M; ++b) d += w[b] * m.bases[(b * F + t) * 9 + k];
             S[k] = d;
         }
         const double* Rl = &R[m.mesh.part[t] * 9];
@@ -83,10 +98,14 @@ void BreathScape::gradients(const BreathParams& p, std::vector<double>& out) con
 }
 
 void BreathScape::reconstruct(const BreathParams& p, std::vector<double>& vertices) const {
-    std::vector<double> g;
-    gradients(p, g);
+    std::vector<double> full, body, u;
+    matrices(p, true, full);
+    matrices(p, false, body);
     vertices.resize(model_->mesh.vertex_count() * 3);
-    solver_.solve(g.data(), vertices.data());
+    solver_.solve(body.data(), vertices.data());
+    for (size_t i = 0; i < full.size(); ++i) full[i] -= body[i];  // R (a + E) sum_m w_m G_m
+    breathing_->solve(full.data(), u);
+    for (size_t i = 0; i < vertices.size(); ++i) vertices[i] += u[i];
 }
 
 }  // namespace pneuma::baker

@@ -267,9 +267,10 @@ Status normalise_character(Character& c, const ImportOptions& options) {
                 reason = "from the skeleton (" + jm.convention + " names): hips->head and right->left shoulder";
             }
         }
-        if (reason.empty()) reason = "the format's convention (+Y up, +Z forward)";
-        if (up == Axis::Auto) up = Axis::PosY;
-        if (fwd == Axis::Auto) fwd = (up == Axis::PosZ || up == Axis::NegZ) ? Axis::NegY : Axis::PosZ;
+        if (reason.empty()) {
+            const ShapeOrientation so = shape_orientation(c.positions, up, fwd);
+            up = so.up, fwd = so.forward, reason = so.reason;
+        }
     } else {
         reason = "given as options";
     }

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "pneuma/baker/character.hpp"
+#include "pneuma/baker/joint_map.hpp"
 
 namespace pneuma::baker::detail {
 
@@ -86,6 +88,20 @@ Status resolve_hierarchy(std::vector<CharacterNode>& nodes, const std::string& n
 Status import_gltf(std::span<const uint8_t> bytes, const std::string& name, const std::string& base_dir, bool binary,
                    const ImportOptions& options, Character& out);
 Status import_obj(std::span<const uint8_t> bytes, const std::string& name, const ImportOptions& options, Character& out);
+
+// Up and forward axes of a character from its shape (character_orientation.cpp), for files whose
+// skeleton does not decide them; a given axis (not Auto) is kept. `reason` says what was measured.
+struct ShapeOrientation {
+    Axis up = Axis::PosY, forward = Axis::PosZ;
+    bool ambiguous_up = false, ambiguous_forward = false;
+    std::string reason;
+};
+ShapeOrientation shape_orientation(const std::vector<float>& file_positions, Axis given_up, Axis given_forward);
+
+// The humanoid joints of a skeleton read off its joint tree and joint positions, for joints
+// whose names match no convention (joint_structure.cpp). `joints` are the skins' joint nodes.
+// Fills m (node per canonical joint) or returns false with `why`.
+bool map_joints_by_structure(const Character& c, const std::vector<int>& joints, std::array<int, kCanonicalJointCount>& m, std::string& why);
 
 // The file stem of a path ("a/b/hero.glb" -> "hero").
 std::string file_stem(const std::string& path);

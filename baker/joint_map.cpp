@@ -2,6 +2,7 @@
 #include "pneuma/baker/joint_map.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -190,6 +191,22 @@ Status map_joints(const Character& c, const UserJointMap* user, JointMapping& ou
         }
         if (!user->entries.empty()) out.convention = out.convention == "none" ? "user" : out.convention + "+user";
     }
+    // Names (and a user mapping) that leave required joints unmapped: the joint tree itself
+    // (unnamed or numbered joints); what was mapped by name is kept.
+    bool named_complete = true;
+    for (uint32_t i = 0; i < kCanonicalJointCount; ++i) named_complete &= !canonical_joint_required((CJ)i) || out.node[i] >= 0;
+    if (!named_complete && !cand.empty()) {
+        std::array<int, kCanonicalJointCount> st;
+        std::string why;
+        if (detail::map_joints_by_structure(c, cand, st, why)) {
+            for (uint32_t i = 0; i < kCanonicalJointCount; ++i)
+                if (out.node[i] < 0) out.node[i] = st[i];
+            out.convention = out.convention == "none" ? "structure" : out.convention + "+structure";
+            out.notes.push_back(why);
+        } else {
+            out.notes.push_back("the joint tree gives no humanoid either: " + why);
+        }
+    }
     // chest: the spine joint the neck hangs from, when no name said which.
     if (out.node[(int)CJ::chest] < 0 && out.node[(int)CJ::neck] >= 0) {
         const int p = c.nodes[out.node[(int)CJ::neck]].parent;
@@ -298,8 +315,12 @@ Status check_humanoid(const Character& c, const JointMapping* mapping, HumanoidR
         return Status::error(nm + ": not a humanoid: " + out.reason);
     }
     if (!(H >= 1.5 * D)) {
-        out.reason = "height " + std::to_string(H) + " m is less than 1.5 x its depth " + std::to_string(D) + " m";
-        return Status::error(nm + ": not a standing humanoid: " + out.reason);
+        char b[400];
+        std::snprintf(b, sizeof b,
+                      "height %.3f m (along the file's %s, %s) is less than 1.5 x its depth %.3f m (width %.3f m)", H, axis_name(c.frame.file_up),
+                      c.frame.axes_reason.empty() ? "the up axis" : c.frame.axes_reason.c_str(), D, W);
+        out.reason = b;
+        return Status::error(nm + ": not a standing humanoid: " + out.reason + "; if it is one lying or turned, give its axes with --up and --forward");
     }
     for (double f : {0.10, 0.20, 0.30}) {
         const double y = lo[1] + f * H;

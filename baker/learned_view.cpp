@@ -6,6 +6,7 @@
 
 #include "pneuma/baker/breathscape.hpp"
 #include "pneuma/baker/io.hpp"
+#include "pneuma/baker/poisson.hpp"
 
 namespace pneuma::baker {
 namespace {
@@ -45,20 +46,15 @@ Status model_view_from_learned(const LearnedModel& model, const std::string& nam
 
     // U_m = the displacement G_m produces on the template: the Poisson step is linear in the
     // matrices, so Poisson(I + G_m) - Poisson(I) is the displacement solve of G_m alone (G_m is
-    // additive to D in eq. 4, here with D = I and no pose). As on the bake's exact path, the
-    // hands, feet and head are held still (bake.hpp, BakeOptions::hold_extremities): a learned
-    // G_m is non-zero over the whole connected body (a chest that grows taller would otherwise
-    // lift the head and arms by millimetres, and scan noise moves the hands).
+    // additive to D in eq. 4, here with D = I and no pose). As on the bake's Poisson solves, the
+    // parts breathing leaves still are held (held_template_vertices: head, hands and forearms,
+    // feet, legs below the crotch): a learned G_m is non-zero over the whole connected body, and
+    // a chest that grows taller would otherwise lift the head and stretch the legs.
     std::vector<uint32_t> fixed;
     {
-        std::vector<uint8_t> cls(V, (uint8_t)BodyClass::Torso);
-        for (size_t t = 0; t < F; ++t) {
-            const BodyClass c = body_class_of_part(mesh.part_names[mesh.part[t]]);
-            if (c == BodyClass::Head || c == BodyClass::Hand || c == BodyClass::Foot)
-                for (int k = 0; k < 3; ++k) cls[mesh.triangles[t * 3 + k]] = (uint8_t)c;
-        }
+        const std::vector<uint8_t> held = held_template_vertices(mesh.vertices, mesh.triangles, mesh.part, mesh.part_names);
         for (size_t i = 0; i < V; ++i)
-            if (cls[i] != (uint8_t)BodyClass::Torso) fixed.push_back((uint32_t)i);
+            if (held[i]) fixed.push_back((uint32_t)i);
     }
     DisplacementPoisson solver;
     if (Status s = solver.init(mesh.vertices, mesh.triangles, mesh.anchor, fixed); !s) return Status::error(name + ": " + s.message());

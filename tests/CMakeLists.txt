@@ -165,3 +165,13 @@ if(PNEUMA_BUILD_BAKER)
     endif()
   endif()
 endif()
+
+# Real characters (issue 13): the figures of docs/characters.md, measured on each character's
+# own mesh by the tests' own code, for the table and the real-character tests.
+if(PNEUMA_BUILD_BAKER)
+  add_library(pneuma_character_support STATIC surface_measure.cpp character_variants.cpp character_figures.cpp)
+  target_link_libraries(pneuma_character_support PUBLIC pneuma::baker PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_definitions(pneuma_character_support PUBLIC PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+  add_executable(pneuma_character_figures character_figures_main.cpp)
+  target_link_libraries(pneuma_character_figures PRIVATE pneuma_character_support)
+endif()

@@ -1,9 +1,11 @@
 // Baking a breathing model onto one game character (`pneuma-bake bake`, docs/characters.md):
 // exact path for characters with the template's topology (Poisson solves of G_m on the
 // character's own triangles), transfer for any other mesh (skeleton or shape alignment, a
-// non-rigid fit of the template's torso, closest-point transfer with barycentric interpolation),
-// calibration of volume and chest share, pose mapping, then write_baked (sparsify, quantize,
-// level-of-detail order) and, optionally, glTF with morph targets.
+// non-rigid fit of the whole template onto the character, Poisson solves of G_m on the fitted
+// template, closest-point transfer with barycentric interpolation), then measurement and
+// calibration of volume and chest share on the character's own surface (welded, openings
+// capped, clothes left out), pose mapping, write_baked (sparsify, quantize, level-of-detail
+// order) and, optionally, glTF with morph targets. The stages live in baker/bake/.
 //
 // The bake reads the model through BreathingModelView, a narrow plain-data interface, so it does
 // not depend on how the model was learned or stored (.pnml): an adapter fills it from a learned
@@ -19,7 +21,6 @@
 #include "pneuma/baker/baked_writer.hpp"
 #include "pneuma/baker/character.hpp"
 #include "pneuma/baker/gltf_export.hpp"
-#include "pneuma/baker/poisson.hpp"
 #include "pneuma/baker/render.hpp"
 #include "pneuma/baker/status.hpp"
 
@@ -71,8 +72,9 @@ struct BakeOptions {
     BakePath path = BakePath::Auto;  // Auto: Exact when the character has the template's topology
     std::string joint_map_path;      // user joint mapping (joint_map.hpp); empty: conventions only
     bool use_skeleton = true;        // align and classify by the skin when its joints map
-    // Non-rigid fit of the template's torso onto the character: iterations (0 disables).
-    uint32_t fit_iterations = 4;
+    // Non-rigid fit of the whole template onto the character's surface (closest points of each
+    // body class, smooth displacements, stiff to loose): iterations (0 disables).
+    uint32_t fit_iterations = 12;
     // Non-rigid fit of the template's limbs (transfer path): each arm (with its hand) and leg
     // (with its foot) is first turned about its root and stretched along its axis so that its
     // root -> tip segment lies on the character's (segment alignment from the shape or skin
@@ -85,17 +87,19 @@ struct BakeOptions {
     // Laplacian smoothing passes over the transferred deltas on the character (vertices at the
     // same position are welded, so UV seams do not tear); removes steps where body classes meet.
     uint32_t smooth_iterations = 12;
-    // Measurement surface of the transfer path: the character itself when its mesh is closed
-    // (after welding vertices at the same position), else the fitted (closed) template.
+    // Measurement surface of the transfer path: the character's own body (vertices welded,
+    // openings capped, separate parts such as clothes left out) when it can be closed, else
+    // the fitted (closed) template. false forces the fitted template.
     bool measure_on_closed_character = true;
     // Calibration: volume change = v and chest share = s on the measurement surface.
     bool calibrate = true;
     uint32_t calibration_v_knots = 9;  // v grid over the control range
     // Control range the calibrated asset covers at least (the union with the model's table range).
     float control_s_min = 0.f, control_s_max = 1.f, control_v_min = -1.f, control_v_max = 3.f;
-    // Exact path: the hands, feet and head are held still (Dirichlet) in the Poisson solves of
-    // G_m, so a torso that grows taller or wider does not carry them along; the arms, legs and
-    // neck between them and the torso absorb the motion smoothly.
+    // The head, hands, feet and legs are held still (Dirichlet) in the Poisson solves of G_m
+    // (on the character on the exact path, on the fitted template on the transfer path), so a
+    // torso that grows taller or wider neither lifts the head nor stretches the legs; the neck,
+    // the arms and the hips between them and the torso absorb the motion smoothly.
     bool hold_extremities = true;
     // CUBIC_S_LINEAR_V makes pn_collapse exact (BICUBIC collapses to a least-squares line in v);
     // Auto switches to BICUBIC when a linear-in-v table cannot hold the calibration within linear_table_tolerance (relative volume error).
@@ -116,20 +120,34 @@ struct BakeReport {
     std::string path;          // "exact" or "transfer"
     std::string alignment;     // "skeleton" or "shape"
     std::string joint_convention;
-    std::string measurement;   // "character" (own closed mesh) or "fitted template"
+    std::string measurement;   // what the calibration held: "character" (its own closed body) or "fitted template"
     std::string table;         // "cubic_s_linear_v" or "bicubic"
     uint32_t vertex_count = 0, affected_count = 0, basis_count = 0, pose_joints = 0;
     uint32_t storage = 0;
     float max_quantization_error_m = 0.f;
     std::vector<float> lod_error_mm;        // per written basis (drop error of bases k..M-1)
-    double rest_volume_l = 0;               // measurement surface
-    double max_volume_error = 0;            // max |dV - v| / max(|v|, 0.5 L) over the grid
-    double max_chest_share_error = 0;       // max |chest share - s| over the grid, |v| >= 0.5 L
+    double rest_volume_l = 0;               // measurement surface (the character's body, or the proxy)
+    double character_rest_volume_l = 0;     // the character's own body, capped
+    // Measured on the character's own body (its best measurement where it could not be
+    // closed) from the written asset, over s in {0, .1, .25, .35, .5, .6, .75, .85, 1} x
+    // v in {-1, -.7, -.5, .4, .5, 1, 1.3, 2, 2.6, 3} L inside the asset's range (knots and
+    // points between them):
+    double max_volume_error = 0;            // max |dV - v| / max(|v|, 0.5 L)
+    double max_chest_share_error = 0;       // max |chest share - s|, |v| >= 0.5 L
     double max_extremity_motion_mm = 0;     // hands, feet, head of the character
+    // Locality at maximum inhale (v = min(3 L, v_max)): legs between 10% and 45% of the height
+    // (p95, chest breathing), the largest motion outside the torso relative to the torso's
+    // (chest and stomach breathing), and the |delta|-weighted height of the motion / body height.
+    double legs_p95_mm = 0, torso_max_mm = 0, outside_torso_ratio = 0;
+    double chest_centroid_height = 0, stomach_centroid_height = 0;
     double max_roughness_mm = 0;            // max |d_i - mean of neighbours| at (s, v_max), welded neighbours
     double max_displacement_mm = 0;         // at (s, v_max), over s
-    double fit_rms_mm = 0;                  // fitted template torso to character surface
-    double limb_fit_rms_mm = 0;             // fitted template arms and legs to the character's (transfer, fit_limbs)
+    // The proxy's own figures (only when measurement is "fitted template").
+    double proxy_volume_error = 0, proxy_chest_share_error = 0;
+    // The fit (transfer path): rms distance of the fitted template's torso and limb vertices to
+    // the character's surface of their class, of the character's vertices back to the template,
+    // and the fitted template's rest volume.
+    double fit_rms_mm = 0, limb_fit_rms_mm = 0, fit_reverse_rms_mm = 0, proxy_rest_volume_l = 0;
     // pn_collapse (two morph targets A(s) + v B(s)): the largest |delta(s, v) - A(s) - v B(s)|
     // over s in {0, 0.25, 0.5, 0.75, 1} and 65 v across the table's v range. 0 for a
     // linear-in-v table (exact); for a bicubic table the error of its least-squares line.
@@ -153,15 +171,17 @@ struct BakeResult {
     std::vector<uint8_t> pnb;   // the .pnb image
     std::vector<uint32_t> basis_order;  // written basis i = model component basis_order[i]
     BakeReport report;
-    // Measurement surface used for calibration and the report: rest vertices, triangles,
-    // regions and per-basis deltas (the character itself on the exact path).
+    // Measurement surface used for calibration: rest vertices, triangles (over welded
+    // vertices), chest / stomach regions per triangle, the character triangle each came from
+    // (-1 on the fitted template) and per-basis deltas.
     std::vector<float> measure_vertices;
     std::vector<uint32_t> measure_triangles;
     std::vector<uint8_t> measure_region;
+    std::vector<int32_t> measure_source_triangle;
     std::vector<std::vector<float>> measure_deltas;
     std::vector<uint8_t> vertex_class;  // per character vertex: BodyClass (below)
-    // Transfer path: the template's vertices after the alignment and the non-rigid torso and
-    // limb fit (V x 3, in the character's normalised frame); empty on the exact path.
+    // Transfer path: the template's vertices after the alignment and the non-rigid fit (V x 3,
+    // in the character's normalised frame); empty on the exact path.
     std::vector<float> fitted_template;
 };
 
@@ -169,6 +189,13 @@ struct BakeResult {
 enum class BodyClass : uint8_t { Torso, Head, Arm, Hand, Leg, Foot };
 BodyClass body_class_of_part(const std::string& part_name);
 const char* body_class_name(BodyClass c);
+// The template vertices breathing leaves still (1 = held): the head, the hands and forearms,
+// the feet and the legs below the crotch (classes by part name, body_class_of_part; the crotch
+// is the lowest vertex of the torso alone). The Poisson solves of the breathing components hold
+// them (Dirichlet): the bake's exact path and fitted template, the learned model's template
+// fields U_m (learned_view.hpp) and BreathSCAPE's breathing term (breathscape.hpp).
+std::vector<uint8_t> held_template_vertices(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles,
+                                            const std::vector<uint8_t>& part, const std::vector<std::string>& part_names);
 
 // Bakes `model` onto `character`. Deterministic. Progress goes to `progress`.
 Status bake_character(const BreathingModelView& model, const Character& character, const BakeOptions& options,
@@ -216,8 +243,6 @@ Status load_breath_samples(const std::string& path, float rate_hz, std::vector<B
 // Volume (litres) enclosed by a closed triangle mesh. The chest share is measured with
 // TorsoRegions and chest_share (template_mesh.hpp), the project's one definition.
 double triangle_mesh_volume_l(const std::vector<float>& vertices, const std::vector<uint32_t>& triangles);
-
-// DisplacementPoisson (the exact path's Poisson solve of G_m on the character): poisson.hpp.
 
 // A deterministic synthetic breathing model on a procedural humanoid (torso, head, T-pose arms,
 // legs, hands and feet as closed parts), for tests, the samples and `bake --model synthetic`

@@ -12,6 +12,8 @@
 
 namespace pneuma::baker {
 
+class DisplacementPoisson;  // poisson.hpp
+
 // The Poisson step of SCAPE for one topology: given a 3x3 matrix per triangle, finds the
 // vertices whose three edges best match the matrices applied to the template's edges (least
 // squares, uniform weights). The normal matrix is a graph Laplacian; it is factored once here,
@@ -46,19 +48,29 @@ struct BreathParams {
     const float* pose = nullptr;             // part_count x 3 static pose a; null: the model's mean
 };
 
-// Eq. 4 for a loaded model, with the Poisson system factored once.
+// Eq. 4 for a loaded model, with the Poisson systems factored once. The body, R(a + E)(D), is
+// solved as in SCAPE (anchored at the feet); the breathing term R(a + E) sum_m w_m G_m is
+// solved as a displacement with the parts breathing leaves still held (held_template_vertices
+// in bake.hpp: head, hands and forearms, feet, legs below the crotch), exactly as the bake
+// solves its bases, so a chest that grows taller neither lifts the head nor stretches the legs.
+// The breathing pose E(g, v) (joint rotations, PHYSIOLOGY.md: the thoracic kyphosis changes
+// by ~16 degrees over the vital capacity) still turns the parts it rotates.
 class BreathScape {
 public:
+    BreathScape();
+    ~BreathScape();
     Status init(const LearnedModel& model);
-    // Vertices (vertex_count x 3) of R(a + E(g, v)) (D + sum_m w_m(s, v) G_m) applied to the template.
+    // Vertices (vertex_count x 3): Poisson(R(a + E(g, v)) D) + Poisson_held(R(a + E(g, v)) sum_m w_m(s, v) G_m).
     void reconstruct(const BreathParams& params, std::vector<double>& vertices) const;
-    // The per-triangle matrices that reconstruct() hands the Poisson solve.
+    // The per-triangle matrices R(a + E(g, v)) (D + sum_m w_m(s, v) G_m) of eq. 4.
     void gradients(const BreathParams& params, std::vector<double>& gradients) const;
     const PoissonSolver& solver() const { return solver_; }
 
 private:
+    void matrices(const BreathParams& params, bool breathing, std::vector<double>& out) const;
     const LearnedModel* model_ = nullptr;
     PoissonSolver solver_;
+    std::unique_ptr<DisplacementPoisson> breathing_;
 };
 
 // Rotation matrix (row-major 3x3) of an axis-angle vector (Rodrigues).

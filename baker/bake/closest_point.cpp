@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numeric>
 
-#include "bake_internal.hpp"
+#include "closest_point.hpp"
 #include "pneuma/baker/bake.hpp"
 
 namespace pneuma::baker {
