@@ -100,8 +100,12 @@ void BreathScape::matrices(const BreathParams& p, bool breathing, std::vector<do
 void BreathScape::reconstruct(const BreathParams& p, std::vector<double>& vertices) const {
     std::vector<double> full, body, u;
     matrices(p, true, full);
-    matrices(p, false, body);
     vertices.resize(model_->mesh.vertex_count() * 3);
+    if (!p.hold_still_parts) {
+        solver_.solve(full.data(), vertices.data());
+        return;
+    }
+    matrices(p, false, body);
     solver_.solve(body.data(), vertices.data());
     for (size_t i = 0; i < full.size(); ++i) full[i] -= body[i];  // R (a + E) sum_m w_m G_m
     breathing_->solve(full.data(), u);

@@ -225,8 +225,7 @@ TEST_CASE("end to end: runtime output of a learned bake equals the BreathSCAPE P
 
     const Character ch = character_from_vertices("template", view.vertices, view.triangles);
     BakeOptions o;
-    o.calibrate = false;
-    o.hold_extremities = false;
+    o.calibrate = false;  // the model's own weights; the parts breathing leaves still are held on both sides
     o.normals = false;
     o.sparsity_tolerance_m = 0.f;
     BakeResult res;

@@ -369,6 +369,7 @@ TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from 
             p.intrinsic_shape = D.data();
             p.pose = poses[k].data();
             p.pose_intensity = 0;
+            p.hold_still_parts = false;  // as the generator's scans: breathing moves the whole body
             std::vector<double> x;
             scape.reconstruct(p, x);
             const double e = torso_rms(x, scans[k]);

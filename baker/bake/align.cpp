@@ -3,6 +3,7 @@
 // its axis so that its root -> tip segment lies on the character's.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -129,6 +130,40 @@ bool align_limb(Context& cx, const Limb& l, bool stretch_now) {
     return true;
 }
 
+// The crotch height of a mesh: the lowest height from which its cross-section near the torso
+// centre (within 6% of the height of it, along x) is one piece, above heights where it is two
+// (the legs). NaN when not found.
+double crotch_height(const std::vector<float>& x, const std::vector<uint32_t>& tri, double centre_x, double y0, double H) {
+    const double half = 0.06 * H, gap = 0.003 * H;
+    bool legs = false;
+    for (double f = 0.25; f < 0.7; f += 0.0025) {
+        const double y = y0 + f * H;
+        std::vector<std::pair<double, double>> iv;
+        for (size_t t = 0; t + 2 < tri.size(); t += 3) {
+            double lo = 1e300, hi = -1e300;
+            int hits = 0;
+            for (int e = 0; e < 3; ++e) {
+                const float* a = &x[size_t(tri[t + e]) * 3];
+                const float* b = &x[size_t(tri[t + (e + 1) % 3]) * 3];
+                if ((a[1] - y) * (b[1] - y) > 0 || a[1] == b[1]) continue;
+                const double u = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+                lo = std::min(lo, u), hi = std::max(hi, u), ++hits;
+            }
+            if (hits >= 2 && hi > centre_x - half && lo < centre_x + half) iv.emplace_back(lo, hi);
+        }
+        std::sort(iv.begin(), iv.end());
+        int pieces = 0;
+        double end = -1e300;
+        for (auto [lo, hi] : iv) {
+            if (lo > end + gap) ++pieces;
+            end = std::max(end, hi);
+        }
+        if (pieces == 2) legs = true;
+        if (pieces == 1 && legs) return y;
+    }
+    return NAN;
+}
+
 }  // namespace
 
 Status align_template(Context& cx) {
@@ -142,11 +177,28 @@ Status align_template(Context& cx) {
     band_centre(ch.positions, (float)(cb.lo.y + 0.55 * ch_h), (float)(cb.lo.y + 0.8 * ch_h), cx.by_skin ? &cx.out.vertex_class : nullptr,
                 cx.torso_centre);
     band_centre(m.vertices, (float)(tb.lo.y + 0.55 * tp_h), (float)(tb.lo.y + 0.8 * tp_h), &cx.tpl_vclass, tc);
+    // Heights: piecewise linear through the crotch (a character with shorter legs or a longer
+    // torso than the template's, CesiumMan's, keeps its crotch where its legs meet), uniform
+    // otherwise.
+    const double crotch_c = crotch_height(ch.positions, ch.indices, cx.torso_centre[0], cb.lo.y, ch_h);
+    const double crotch_t = crotch_height(m.vertices, m.triangles, tc[0], tb.lo.y, tp_h);
+    const bool piecewise = std::isfinite(crotch_c) && std::isfinite(crotch_t);
+    auto height = [&](double y) {
+        if (!piecewise) return cb.lo.y + (y - tb.lo.y) * cx.scale;
+        if (y <= crotch_t) return cb.lo.y + (y - tb.lo.y) * (crotch_c - cb.lo.y) / (crotch_t - tb.lo.y);
+        return crotch_c + (y - crotch_t) * (cb.hi.y - crotch_c) / (tb.hi.y - crotch_t);
+    };
     cx.fitted.resize(cx.TV * 3);
     for (size_t v = 0; v < cx.TV; ++v) {
         cx.fitted[v * 3] = (float)(cx.torso_centre[0] + (m.vertices[v * 3] - tc[0]) * cx.scale);
-        cx.fitted[v * 3 + 1] = (float)(cb.lo.y + (m.vertices[v * 3 + 1] - tb.lo.y) * cx.scale);
+        cx.fitted[v * 3 + 1] = (float)height(m.vertices[v * 3 + 1]);
         cx.fitted[v * 3 + 2] = (float)(cx.torso_centre[1] + (m.vertices[v * 3 + 2] - tc[1]) * cx.scale);
+    }
+    if (piecewise) {
+        char b[200];
+        std::snprintf(b, sizeof b, "crotch at %.1f%% of the height (the template's at %.1f%%): heights mapped through it", 100 * (crotch_c - cb.lo.y) / ch_h,
+                      100 * (crotch_t - tb.lo.y) / tp_h);
+        rep.notes.push_back(b);
     }
     char note[160];
     std::snprintf(note, sizeof note, "template scaled by %.4f to the character's height (%.3f m)", cx.scale, ch_h);

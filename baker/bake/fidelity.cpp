@@ -137,6 +137,7 @@ Status measure_fidelity(Context& cx) {
         }
     rep.max_volume_error = ch_err.volume, rep.max_chest_share_error = ch_err.share;
     rep.character_rest_volume_l = character ? character->v0 : 0;
+    rep.torso_rest_volume_l = character ? character->rest.torso_l() : 0;
     if (!on_character) rep.proxy_volume_error = proxy_err.volume, rep.proxy_chest_share_error = proxy_err.share;
     locality(cx, a, smin, smax, std::min(3.f, vmax));
     for (float s : {0.f, 0.25f, 0.5f, 0.75f, 1.f}) rep.collapse_error_mm = std::max(rep.collapse_error_mm, baked_collapse_error_mm(a.b, s));

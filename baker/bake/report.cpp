@@ -25,6 +25,7 @@ std::string BakeReport::json() const {
     j["lod_error_mm"] = lod_error_mm;
     j["rest_volume_l"] = rest_volume_l;
     j["character_rest_volume_l"] = character_rest_volume_l;
+    j["torso_rest_volume_l"] = torso_rest_volume_l;
     j["fidelity"] = {{"measured_on", "character"},
                      {"max_volume_error", max_volume_error},
                      {"max_chest_share_error", max_chest_share_error},
@@ -59,7 +60,7 @@ std::string BakeReport::text() const {
                   "bake of %s onto %s\n"
                   "  path %s, alignment %s (joints: %s), calibrated on the %s, table %s\n"
                   "  %u vertices, %u affected, %u bases, %u pose joints, storage %s (quantization <= %.3g mm)\n"
-                  "  measured on the character (%.3f L at rest)%s:\n"
+                  "  measured on the character (%.3f L at rest, torso %.3f L)%s:\n"
                   "    volume change: max error %.2f%% of max(|v|, 0.5 L)\n"
                   "    chest share:   max error %.4f (|v| >= 0.5 L)\n"
                   "    head, hands, feet: max motion %.4f mm\n"
@@ -71,7 +72,7 @@ std::string BakeReport::text() const {
                   "  calibration: model weights scaled by %.3g..%.3g, chest correction up to %.0f%% of the weights\n",
                   model.c_str(), character.c_str(), path.c_str(), alignment.c_str(), joint_convention.c_str(), measurement.c_str(),
                   table.c_str(), vertex_count, affected_count, basis_count, pose_joints, storage == PN_STORAGE_INT16 ? "int16" : "float32",
-                  max_quantization_error_m * 1e3, character_rest_volume_l,
+                  max_quantization_error_m * 1e3, character_rest_volume_l, torso_rest_volume_l,
                   proxy ? " (best measurement: its surface could not be closed, see the notes)" : "", max_volume_error * 100,
                   max_chest_share_error, max_extremity_motion_mm, legs_p95_mm, outside_torso_ratio * 100, torso_max_mm,
                   chest_centroid_height, stomach_centroid_height, max_roughness_mm, max_displacement_mm, collapse_error_mm,

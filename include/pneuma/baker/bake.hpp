@@ -128,6 +128,7 @@ struct BakeReport {
     std::vector<float> lod_error_mm;        // per written basis (drop error of bases k..M-1)
     double rest_volume_l = 0;               // measurement surface (the character's body, or the proxy)
     double character_rest_volume_l = 0;     // the character's own body, capped
+    double torso_rest_volume_l = 0;         // its chest and stomach regions together
     // Measured on the character's own body (its best measurement where it could not be
     // closed) from the written asset, over s in {0, .1, .25, .35, .5, .6, .75, .85, 1} x
     // v in {-1, -.7, -.5, .4, .5, 1, 1.3, 2, 2.6, 3} L inside the asset's range (knots and

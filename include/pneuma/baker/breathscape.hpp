@@ -46,6 +46,10 @@ struct BreathParams {
     double pose_intensity = 1.0;  // scales E(g, v); 0 = no breathing pose
     const float* intrinsic_shape = nullptr;  // triangle_count x 9; null: the model's mean for the gender
     const float* pose = nullptr;             // part_count x 3 static pose a; null: the model's mean
+    // true: the breathing term is solved with the parts breathing leaves still held (as the bake
+    // solves its bases); false: with the body, anchored at the feet, as plain SCAPE (to compare
+    // with scans, whose breathing also moves what the holds keep still).
+    bool hold_still_parts = true;
 };
 
 // Eq. 4 for a loaded model, with the Poisson systems factored once. The body, R(a + E)(D), is
