@@ -276,6 +276,7 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
     const std::vector<uint8_t> outside_mask = farther_than(metric, torso_mask, 0.03 * m.H);
     // Torso span: the bake's labelled chest and stomach, bottom to top.
     const double span_lo = reg.torso_low * m.H, span_hi = reg.torso_high * m.H;
+    f.torso_span = reg.torso_high - reg.torso_low;
     for (int type = 0; type < 2; ++type) {
         std::vector<double> len = lengths(file_delta(type ? 0.f : 1.f, vtop));
         for (double& x : len) x *= m.metres_per_unit * 1e3;
@@ -302,7 +303,7 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
 
 }  // namespace
 
-CharacterFigures measure_character(const BreathingModelView& model, const TestCharacter& tc, const BakeOptions& options) {
+CharacterFigures measure_character(const BreathingModelView& model, const TestCharacter& tc, const BakeOptions& options, BakeResult* result) {
     CharacterFigures f;
     f.name = tc.name;
     Character c;
@@ -327,6 +328,7 @@ CharacterFigures measure_character(const BreathingModelView& model, const TestCh
         f.proxy_volume_l = capped_volume_l(proxy, r.fitted_template);
     }
     fill_figures(r, c, tc, f);
+    if (result) *result = std::move(r);
     return f;
 }
 

@@ -27,6 +27,7 @@ struct CharacterFigures {
     // |delta|-weighted height of the motion within the labelled torso (0 its bottom, 1 its top),
     // chest breathing (s = 1) and stomach breathing (s = 0).
     double chest_centroid = 0, stomach_centroid = 0;
+    double torso_span = 0;        // the labelled torso's height / body height
     double proxy_volume_l = 0;    // the fitted template's rest volume (0: exact path)
     // The bake's chest / stomach labels: rest volume ratio (1 by the definition) and how far the
     // highest stomach triangle lies above the lowest chest triangle (fraction of the height).
@@ -37,8 +38,10 @@ struct CharacterFigures {
     std::string error;  // non-empty when the bake failed
 };
 
-// Bakes `model` onto `c` with `options` and measures the result.
-CharacterFigures measure_character(const baker::BreathingModelView& model, const TestCharacter& c, const baker::BakeOptions& options);
+// Bakes `model` onto `c` with `options` and measures the result; `result`, when given, receives
+// the bake.
+CharacterFigures measure_character(const baker::BreathingModelView& model, const TestCharacter& c, const baker::BakeOptions& options,
+                                   baker::BakeResult* result = nullptr);
 
 // The default body (the model's template itself, exact path).
 CharacterFigures measure_template(const baker::BreathingModelView& model, const baker::BakeOptions& options);

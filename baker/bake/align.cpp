@@ -164,6 +164,27 @@ double crotch_height(const std::vector<float>& x, const std::vector<uint32_t>& t
     return NAN;
 }
 
+// The neck's height: where the mesh's cross-section near the torso centre (within 12% of the
+// height of it, along x) is narrowest between 75% and 97% of the height. NaN when not found.
+double neck_height(const std::vector<float>& x, const std::vector<uint32_t>& tri, double centre_x, double y0, double H) {
+    const double half = 0.12 * H;
+    double best = INFINITY, best_y = NAN;
+    for (double f = 0.75; f < 0.97; f += 0.0025) {
+        const double y = y0 + f * H;
+        double lo = 1e300, hi = -1e300;
+        for (size_t t = 0; t + 2 < tri.size(); t += 3)
+            for (int e = 0; e < 3; ++e) {
+                const float* a = &x[size_t(tri[t + e]) * 3];
+                const float* b = &x[size_t(tri[t + (e + 1) % 3]) * 3];
+                if ((a[1] - y) * (b[1] - y) > 0 || a[1] == b[1]) continue;
+                const double u = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+                if (std::fabs(u - centre_x) < half) lo = std::min(lo, u), hi = std::max(hi, u);
+            }
+        if (hi > lo && hi - lo < best) best = hi - lo, best_y = y;
+    }
+    return best_y;
+}
+
 }  // namespace
 
 Status align_template(Context& cx) {
@@ -177,16 +198,27 @@ Status align_template(Context& cx) {
     band_centre(ch.positions, (float)(cb.lo.y + 0.55 * ch_h), (float)(cb.lo.y + 0.8 * ch_h), cx.by_skin ? &cx.out.vertex_class : nullptr,
                 cx.torso_centre);
     band_centre(m.vertices, (float)(tb.lo.y + 0.55 * tp_h), (float)(tb.lo.y + 0.8 * tp_h), &cx.tpl_vclass, tc);
-    // Heights: piecewise linear through the crotch (a character with shorter legs or a longer
-    // torso than the template's, CesiumMan's, keeps its crotch where its legs meet), uniform
-    // otherwise.
+    // Heights: piecewise linear through the crotch and the neck (a character with shorter legs, a
+    // longer torso or a bigger head than the template's, CesiumMan's, keeps its crotch where its
+    // legs meet and its neck under its head), uniform where they are not found.
+    // Landmarks, found by the same code on both meshes: the floor, the crotch, the neck, the top.
+    std::vector<std::pair<double, double>> marks = {{tb.lo.y, cb.lo.y}};  // (template y, character y)
     const double crotch_c = crotch_height(ch.positions, ch.indices, cx.torso_centre[0], cb.lo.y, ch_h);
     const double crotch_t = crotch_height(m.vertices, m.triangles, tc[0], tb.lo.y, tp_h);
     const bool piecewise = std::isfinite(crotch_c) && std::isfinite(crotch_t);
+    const double neck_c = neck_height(ch.positions, ch.indices, cx.torso_centre[0], cb.lo.y, ch_h);
+    const double neck_t = neck_height(m.vertices, m.triangles, tc[0], tb.lo.y, tp_h);
+    const bool with_neck = piecewise && std::isfinite(neck_c) && std::isfinite(neck_t) && neck_c > crotch_c && neck_t > crotch_t;
+    if (piecewise) marks.push_back({crotch_t, crotch_c});
+    if (with_neck) marks.push_back({neck_t, neck_c});
+    marks.push_back({tb.hi.y, cb.hi.y});
     auto height = [&](double y) {
         if (!piecewise) return cb.lo.y + (y - tb.lo.y) * cx.scale;
-        if (y <= crotch_t) return cb.lo.y + (y - tb.lo.y) * (crotch_c - cb.lo.y) / (crotch_t - tb.lo.y);
-        return crotch_c + (y - crotch_t) * (cb.hi.y - crotch_c) / (tb.hi.y - crotch_t);
+        size_t i = 1;
+        while (i + 1 < marks.size() && y > marks[i].first) ++i;
+        const auto [t0, c0] = marks[i - 1];
+        const auto [t1, c1] = marks[i];
+        return c0 + (y - t0) * (c1 - c0) / (t1 - t0);
     };
     cx.fitted.resize(cx.TV * 3);
     for (size_t v = 0; v < cx.TV; ++v) {
@@ -196,8 +228,9 @@ Status align_template(Context& cx) {
     }
     if (piecewise) {
         char b[200];
-        std::snprintf(b, sizeof b, "crotch at %.1f%% of the height (the template's at %.1f%%): heights mapped through it", 100 * (crotch_c - cb.lo.y) / ch_h,
-                      100 * (crotch_t - tb.lo.y) / tp_h);
+        std::snprintf(b, sizeof b, "crotch at %.1f%% of the height (the template's at %.1f%%), neck at %.1f%% (%.1f%%): heights mapped through them",
+                      100 * (crotch_c - cb.lo.y) / ch_h, 100 * (crotch_t - tb.lo.y) / tp_h, with_neck ? 100 * (neck_c - cb.lo.y) / ch_h : NAN,
+                      with_neck ? 100 * (neck_t - tb.lo.y) / tp_h : NAN);
         rep.notes.push_back(b);
     }
     char note[160];

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <unordered_map>
 
 #include "closest_point.hpp"
 #include "context.hpp"
@@ -119,6 +120,35 @@ bool classify_by_skin(const Character& c, const JointMapping& jm, std::vector<ui
 
 }  // namespace
 
+std::vector<double> distance_to_torso(const std::vector<float>& x, const std::vector<uint8_t>& cls, double limit) {
+    const size_t n = cls.size();
+    std::vector<double> out(n, limit);
+    std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+    auto key = [&](const float* p, int dx, int dy, int dz) {
+        const int64_t a = (int64_t)std::floor(p[0] / limit) + dx, b = (int64_t)std::floor(p[1] / limit) + dy, c = (int64_t)std::floor(p[2] / limit) + dz;
+        return (uint64_t)(a * 73856093) ^ (uint64_t)(b * 19349663) ^ (uint64_t)(c * 83492791);
+    };
+    for (uint32_t v = 0; v < n; ++v)
+        if ((BodyClass)cls[v] == BodyClass::Torso) grid[key(&x[size_t(v) * 3], 0, 0, 0)].push_back(v), out[v] = 0;
+    for (uint32_t v = 0; v < n; ++v) {
+        if (out[v] == 0) continue;
+        const float* p = &x[size_t(v) * 3];
+        double best = limit * limit;
+        for (int i = -1; i <= 1; ++i)
+            for (int j = -1; j <= 1; ++j)
+                for (int k = -1; k <= 1; ++k) {
+                    auto it = grid.find(key(p, i, j, k));
+                    if (it == grid.end()) continue;
+                    for (uint32_t w : it->second) {
+                        const float* q = &x[size_t(w) * 3];
+                        best = std::min(best, (double)(p[0] - q[0]) * (p[0] - q[0]) + (double)(p[1] - q[1]) * (p[1] - q[1]) + (double)(p[2] - q[2]) * (p[2] - q[2]));
+                    }
+                }
+        out[v] = std::sqrt(best);
+    }
+    return out;
+}
+
 bool is_held_class(uint8_t c) {
     const BodyClass b = (BodyClass)c;
     return b == BodyClass::Head || b == BodyClass::Hand || b == BodyClass::Foot || b == BodyClass::Leg;
@@ -194,6 +224,20 @@ void classes_from_template(Context& cx, const std::vector<float>& tpl_x) {
         const detail::ClosestHit h = all.closest(&cx.ch.positions[size_t(v) * 3]);
         if (h.triangle >= 0) cls[v] = cx.tpl_tclass[h.triangle];
     }
+    // Above the placed template's chin, near the midline, everything is head: the inside of a
+    // mouth or the underside of a jaw can lie nearer the template's neck than its face.
+    double chin = INFINITY, lo = INFINITY, hi = -INFINITY, mid = 0;
+    size_t nh = 0;
+    for (size_t v = 0; v < cx.TV; ++v) {
+        lo = std::min(lo, (double)tpl_x[v * 3 + 1]), hi = std::max(hi, (double)tpl_x[v * 3 + 1]);
+        if ((BodyClass)cx.tpl_vclass[v] != BodyClass::Head) continue;
+        chin = std::min(chin, (double)tpl_x[v * 3 + 1]), mid += tpl_x[v * 3], ++nh;
+    }
+    if (!nh) return;
+    mid /= (double)nh;
+    const double half = 0.08 * (hi - lo);
+    for (uint32_t v = 0; v < cx.N; ++v)
+        if (cx.ch.positions[size_t(v) * 3 + 1] > chin && std::fabs(cx.ch.positions[size_t(v) * 3] - mid) < half) cls[v] = (uint8_t)BodyClass::Head;
 }
 
 }  // namespace bake

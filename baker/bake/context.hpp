@@ -126,6 +126,8 @@ Status measure_fidelity(Context& cx);       // fidelity.cpp
 // template placed on it (`tpl_x`, template topology).
 void classes_from_template(Context& cx, const std::vector<float>& tpl_x);
 bool is_held_class(uint8_t body_class);  // head, hands, feet, legs: breathing leaves them still
+// Per vertex: the distance to the nearest torso-class vertex, at most `limit` (0 on the torso).
+std::vector<double> distance_to_torso(const std::vector<float>& x, const std::vector<uint8_t>& cls, double limit);
 
 // surface.cpp: measurements on the measurement surface.
 Measure measure_positions(const MeasureSurface& s, const std::vector<float>& x);

@@ -51,28 +51,43 @@ double len(const std::vector<float>& d, size_t i) {
     return std::sqrt((double)d[i * 3] * d[i * 3] + (double)d[i * 3 + 1] * d[i * 3 + 1] + (double)d[i * 3 + 2] * d[i * 3 + 2]);
 }
 
-// Locality at maximum inhale: legs (leg class between 10% and 45% of the height, p95), the
-// largest motion outside the torso relative to the torso's, and the |delta|-weighted height of
-// the motion (fraction of the body's height) for chest (s_max) and stomach (s_min) breathing.
+// Locality at maximum inhale: the legs below the crotch (leg class lower than the lowest torso
+// vertex, above 10% of the height; p95, chest breathing), the largest motion of the other classes
+// farther than 3% of the height from the torso (the band where arms and thighs meet the torso
+// moves with it) relative to the torso's, and where the motion sits: its |delta|-weighted height
+// within the chest and stomach regions (0 their bottom, 1 their top), chest (s_max) and stomach
+// (s_min) breathing.
 void locality(Context& cx, const Asset& a, float smin, float smax, float vtop) {
     BakeReport& rep = cx.out.report;
     const std::vector<uint8_t>& cls = cx.out.vertex_class;
-    double ylo = INFINITY, yhi = -INFINITY;
-    for (uint32_t i = 0; i < cx.N; ++i) ylo = std::min(ylo, (double)cx.ch.positions[i * 3 + 1]), yhi = std::max(yhi, (double)cx.ch.positions[i * 3 + 1]);
+    double ylo = INFINITY, yhi = -INFINITY, crotch = INFINITY;
+    for (uint32_t i = 0; i < cx.N; ++i) {
+        const double y = cx.ch.positions[i * 3 + 1];
+        ylo = std::min(ylo, y), yhi = std::max(yhi, y);
+        if ((BodyClass)cls[i] == BodyClass::Torso) crotch = std::min(crotch, y);
+    }
     const double H = std::max(1e-9, yhi - ylo);
+    const std::vector<double> dist = distance_to_torso(cx.ch.positions, cls, 0.03 * H);
+    // The labelled torso's span on the character (the measurement surface's chest and stomach).
+    double tlo = INFINITY, thi = -INFINITY;
+    const MeasureSurface& s = cx.character_surface.tri.empty() ? cx.surface : cx.character_surface;
+    for (size_t t = 0; t < s.region.size(); ++t)
+        if (s.region[t] != kRegionNone)
+            for (int k = 0; k < 3; ++k) tlo = std::min(tlo, (double)s.x[size_t(s.tri[t * 3 + k]) * 3 + 1]), thi = std::max(thi, (double)s.x[size_t(s.tri[t * 3 + k]) * 3 + 1]);
     rep.outside_torso_ratio = 0;
     for (int type = 0; type < 2; ++type) {
         const std::vector<float> d = a.delta(type ? smin : smax, vtop);
         double torso = 0, outside = 0, wsum = 0, hsum = 0;
         std::vector<double> legs;
         for (uint32_t i = 0; i < cx.N; ++i) {
-            const double l = len(d, i) * 1e3, h = (cx.ch.positions[i * 3 + 1] - ylo) / H;
-            wsum += l, hsum += l * h;
+            const double l = len(d, i) * 1e3, y = cx.ch.positions[i * 3 + 1];
+            wsum += l, hsum += l * y;
             if ((BodyClass)cls[i] == BodyClass::Torso) torso = std::max(torso, l);
-            else outside = std::max(outside, l);
-            if ((BodyClass)cls[i] == BodyClass::Leg && h > 0.1 && h < 0.45) legs.push_back(l);
+            else if (dist[i] >= 0.03 * H) outside = std::max(outside, l);
+            if ((BodyClass)cls[i] == BodyClass::Leg && y < crotch && y > ylo + 0.1 * H) legs.push_back(l);
         }
-        (type ? rep.stomach_centroid_height : rep.chest_centroid_height) = wsum > 0 ? hsum / wsum : 0;
+        const double c = wsum > 0 ? hsum / wsum : 0;
+        (type ? rep.stomach_centroid_height : rep.chest_centroid_height) = thi > tlo ? (c - tlo) / (thi - tlo) : 0;
         if (type == 0) {
             std::sort(legs.begin(), legs.end());
             rep.legs_p95_mm = legs.empty() ? 0 : legs[std::min(legs.size() - 1, (size_t)std::floor(0.95 * (legs.size() - 1) + 0.5))];

@@ -64,9 +64,9 @@ std::string BakeReport::text() const {
                   "    volume change: max error %.2f%% of max(|v|, 0.5 L)\n"
                   "    chest share:   max error %.4f (|v| >= 0.5 L)\n"
                   "    head, hands, feet: max motion %.4f mm\n"
-                  "    legs (10-45%% of the height): p95 %.3f mm at maximum inhale, chest breathing\n"
-                  "    outside the torso: at most %.1f%% of the torso's maximum (%.2f mm)\n"
-                  "    where it moves (|delta|-weighted height / body height): chest breathing %.3f, stomach breathing %.3f\n"
+                  "    legs below the crotch: p95 %.3f mm at maximum inhale, chest breathing\n"
+                  "    beyond the torso, neck and shoulders (3%% of the height away): at most %.1f%% of the torso's maximum (%.2f mm)\n"
+                  "    where it moves (|delta|-weighted height in the torso, 0 bottom .. 1 top): chest breathing %.3f, stomach breathing %.3f\n"
                   "    smoothness: max |delta - mean of neighbours| %.4f mm at v_max (max displacement %.2f mm)\n"
                   "  collapse (pn_collapse, A + v B): max error %.3f mm\n"
                   "  calibration: model weights scaled by %.3g..%.3g, chest correction up to %.0f%% of the weights\n",

@@ -47,6 +47,22 @@ void closest_point_transfer(Context& cx) {
     }
 }
 
+// Arms take the torso's motion only near it: an arm vertex's fields fade from full within 2% of
+// the height of the torso to none at 8% (the shoulders move, the upper arms barely; scaled by a
+// large calibration factor on a small-torsoed character such as CesiumMan, the template's own
+// upper-arm motion would otherwise swing the arms by centimetres).
+void fade_arms(Context& cx) {
+    const std::vector<uint8_t>& cls = cx.out.vertex_class;
+    const double H = cx.ch.height_m > 0 ? cx.ch.height_m : 1.7, d0 = 0.0, d1 = 0.05 * H;
+    const std::vector<double> dist = distance_to_torso(cx.ch.positions, cls, d1);
+    for (uint32_t v = 0; v < cx.N; ++v) {
+        if ((BodyClass)cls[v] != BodyClass::Arm) continue;
+        const double t = std::clamp((dist[v] - d0) / (d1 - d0), 0.0, 1.0), w = 1 - t * t * (3 - 2 * t);
+        for (auto& f : cx.deltas)
+            for (int k = 0; k < 3; ++k) f[size_t(v) * 3 + k] = (float)(f[size_t(v) * 3 + k] * w);
+    }
+}
+
 bool moves(const Fields& d, uint32_t v) {
     for (const auto& f : d)
         for (int k = 0; k < 3; ++k)
@@ -64,7 +80,7 @@ std::vector<uint8_t> smoothing_fixed(Context& cx, const std::vector<std::vector<
     std::vector<uint32_t> frontier;
     for (uint32_t v = 0; v < N; ++v)
         if (weld[v] == v && moves(cx.deltas, v)) ring[v] = 0, frontier.push_back(v);
-    for (int r = 1; r <= 3 && !frontier.empty(); ++r) {
+    for (int r = 1; r <= 1 && !frontier.empty(); ++r) {
         std::vector<uint32_t> next;
         for (uint32_t v : frontier)
             for (uint32_t w : nb[v])
@@ -141,6 +157,7 @@ std::vector<std::vector<uint32_t>> welded_neighbours(const std::vector<float>& x
 Status transfer_bases(Context& cx) {
     if (cx.cancelled(0.5f, "transfer")) return cx.cancel();
     closest_point_transfer(cx);
+    fade_arms(cx);
     if (cx.o.smooth_iterations > 0) smooth(cx);
     cx.out.fitted_template = cx.fitted;
     return {};

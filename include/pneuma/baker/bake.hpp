@@ -136,9 +136,10 @@ struct BakeReport {
     double max_volume_error = 0;            // max |dV - v| / max(|v|, 0.5 L)
     double max_chest_share_error = 0;       // max |chest share - s|, |v| >= 0.5 L
     double max_extremity_motion_mm = 0;     // hands, feet, head of the character
-    // Locality at maximum inhale (v = min(3 L, v_max)): legs between 10% and 45% of the height
-    // (p95, chest breathing), the largest motion outside the torso relative to the torso's
-    // (chest and stomach breathing), and the |delta|-weighted height of the motion / body height.
+    // Locality at maximum inhale (v = min(3 L, v_max)): legs below the crotch (p95, chest
+    // breathing), the largest motion of the other classes more than 3% of the height from the
+    // torso relative to the torso's (chest and stomach breathing), and the |delta|-weighted
+    // height of the motion within the labelled torso (0 its bottom, 1 its top).
     double legs_p95_mm = 0, torso_max_mm = 0, outside_torso_ratio = 0;
     double chest_centroid_height = 0, stomach_centroid_height = 0;
     double max_roughness_mm = 0;            // max |d_i - mean of neighbours| at (s, v_max), welded neighbours
