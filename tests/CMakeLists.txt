@@ -14,14 +14,23 @@ if(PNEUMA_NO_SIMD)
 endif()
 doctest_discover_tests(pneuma_tests TEST_PREFIX "runtime: ")
 
-# Tool and baker tests.
+# Tool and baker tests. Every glTF / GLB they make pneuma-bake (or its library) write goes through
+# the Khronos glTF Validator where it is written (gltf_validator.hpp: scripts/validate-gltf.sh,
+# npm gltf-validator installed into build/npm on first use).
+set(_gltf_validator PNEUMA_VALIDATE_GLTF="${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh" PNEUMA_NPM_DIR="${CMAKE_BINARY_DIR}/npm")
 if(PNEUMA_BUILD_BAKER)
-  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp)
-  target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker doctest::doctest)
+  find_package(nlohmann_json 3.11 CONFIG REQUIRED)
+  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp test_studio.cpp
+    test_gltf_animation.cpp)
+  target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker nlohmann_json::nlohmann_json doctest::doctest)
+  # The character's walk and the breathing played in three.js (test_gltf_animation.cpp:
+  # scripts/check-gltf-animation.sh, npm three installed into build/npm-three on first use).
   target_compile_definitions(pneuma_tool_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator}
+    PNEUMA_CHECK_GLTF_ANIMATION="${PROJECT_SOURCE_DIR}/scripts/check-gltf-animation.sh"
+    PNEUMA_NPM_THREE_DIR="${CMAKE_BINARY_DIR}/npm-three")
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
 
@@ -34,7 +43,7 @@ if(PNEUMA_BUILD_BAKER)
   target_compile_definitions(pneuma_body_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator})
   add_dependencies(pneuma_body_tests pneuma-bake)
   # The template is cached on disk for the test processes (CTest runs each case in its own
   # process): a setup test builds it once, every relink of the test binary clears it.
@@ -68,7 +77,7 @@ if(PNEUMA_BUILD_BAKER)
   # new one, never a partial one); docs/reliability.md. Small and fast.
   add_executable(pneuma_input_tests main.cpp test_input_limits.cpp test_reliability.cpp)
   target_link_libraries(pneuma_input_tests PRIVATE pneuma_corpus_fixture nlohmann_json::nlohmann_json doctest::doctest)
-  target_compile_definitions(pneuma_input_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+  target_compile_definitions(pneuma_input_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator})
   add_dependencies(pneuma_input_tests pneuma-bake)
   doctest_discover_tests(pneuma_input_tests TEST_PREFIX "input: ")
 endif()
@@ -107,16 +116,17 @@ if(PNEUMA_BUILD_VULKAN)
   add_subdirectory(vulkan)
 endif()
 
-# glTF output through the Khronos glTF Validator (installed with npm by the script; skipped
-# when node/npm are missing or offline).
 if(PNEUMA_BUILD_BAKER)
-  add_test(NAME "tool: glTF output passes the Khronos glTF Validator"
-           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/validate-gltf.sh $<TARGET_FILE:pneuma_tool_tests> ${CMAKE_BINARY_DIR}/npm)
-  set_tests_properties("tool: glTF output passes the Khronos glTF Validator" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
   # The demo's output, made once (a fixture) for the page checks below: build/tests/demo/.
   set(_demo_dir ${CMAKE_CURRENT_BINARY_DIR}/demo)
+  # The breath studio (studio/, with PNEUMA_BUILD_WASM) on CesiumMan and its walk when the shared data is there.
+  set(_studio_character ${PROJECT_SOURCE_DIR}/../shared/data/characters/CesiumMan.glb)
+  set(_demo_args)
+  if(EXISTS ${_studio_character})
+    set(_demo_args --studio-character ${_studio_character})
+  endif()
   add_test(NAME "demo: pneuma-bake demo writes the page (fixture for the demo checks)"
-           COMMAND pneuma-bake demo --quiet --out ${_demo_dir})
+           COMMAND pneuma-bake demo --quiet --out ${_demo_dir} ${_demo_args})
   set_tests_properties("demo: pneuma-bake demo writes the page (fixture for the demo checks)" PROPERTIES
     TIMEOUT 600 FIXTURES_REQUIRED body_template FIXTURES_SETUP demo_output
     ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
@@ -131,7 +141,22 @@ if(PNEUMA_BUILD_BAKER)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-browser.sh ${_demo_dir} ${CMAKE_BINARY_DIR}/npm-browser
                    ${CMAKE_CURRENT_BINARY_DIR}/demo_page.png)
   set_tests_properties("demo: the report page in chromium (3D view plays, images and plots present, screenshot)" PROPERTIES
-    SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output)
+    SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output RESOURCE_LOCK npm_browser)
+  # The breath studio the demo wrote, in chromium (tests/studio_browser_check.mjs): runtime deltas on
+  # the right vertices (against the native preview), chest-share slider, keyframe edit -> .pnc export
+  # played back natively, a recording through the page's importer, the walk, screenshots
+  # build/tests/studio_page.png and studio_heatmap.png. Under CI=true a missing chromium or npm fails.
+  if(PNEUMA_WASM_ENABLED)
+    set(_studio_recording ${PROJECT_SOURCE_DIR}/../shared/data/respiration/bio_eventrelated_100hz.csv)
+    if(NOT EXISTS ${_studio_recording})
+      set(_studio_recording "")
+    endif()
+    add_test(NAME "studio: the breath studio in chromium (deltas vs native preview, sliders, keyframes -> .pnc round trip, recording, walk, screenshots)"
+             COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-studio.sh ${_demo_dir} studio/index.html $<TARGET_FILE:pneuma-bake>
+                     ${CMAKE_BINARY_DIR}/npm-browser ${CMAKE_CURRENT_BINARY_DIR} ${_studio_recording})
+    set_tests_properties("studio: the breath studio in chromium (deltas vs native preview, sliders, keyframes -> .pnc round trip, recording, walk, screenshots)"
+      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output RESOURCE_LOCK npm_browser)
+  endif()
 endif()
 
 # The default model that ships with pneuma-bake (baker/CMakeLists.txt, learned at build time)
@@ -139,21 +164,27 @@ endif()
 if(PNEUMA_BUILD_BAKER AND PNEUMA_BUILD_DEFAULT_MODEL)
   add_test(NAME "default model: synth + learn again, and demo --relearn, give the shipped default_model.pnml byte for byte"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/default_model_check.sh $<TARGET_FILE:pneuma-bake>
-                   ${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml ${CMAKE_CURRENT_BINARY_DIR}/default_model_regen)
+                   ${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml ${CMAKE_CURRENT_BINARY_DIR}/default_model_regen
+                   ${CMAKE_BINARY_DIR}/npm)
   set_tests_properties("default model: synth + learn again, and demo --relearn, give the shipped default_model.pnml byte for byte" PROPERTIES
     TIMEOUT 300 FIXTURES_REQUIRED body_template ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
 endif()
 
 # Every pneuma-bake command shown in README.md and docs/*.md: options checked against the
-# tool's usage, and run for real where the test can prepare the inputs in seconds; a second test
-# runs the heavy ones (synth, render, learn, demo).
+# tool's own `COMMAND --help`, and run for real where the test can prepare the inputs in seconds
+# (the GLBs they write through the glTF Validator); a second test runs the heavy ones (synth,
+# render, learn, demo).
 if(PNEUMA_BUILD_BAKER)
   find_package(Python3 COMPONENTS Interpreter)
+  if(NOT Python3_Interpreter_FOUND AND "$ENV{CI}" STREQUAL "true")
+    message(FATAL_ERROR "python3 not found: the docs tests would be left out (CI=true, where a skip is a failure)")
+  endif()
   if(Python3_Interpreter_FOUND)
     add_test(NAME "docs: every pneuma-bake command in README.md and docs/*.md"
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py $<TARGET_FILE:pneuma-bake>
                      ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands)
-    set_tests_properties("docs: every pneuma-bake command in README.md and docs/*.md" PROPERTIES TIMEOUT 120)
+    set_tests_properties("docs: every pneuma-bake command in README.md and docs/*.md" PROPERTIES TIMEOUT 120
+      ENVIRONMENT "PNEUMA_NPM_DIR=${CMAKE_BINARY_DIR}/npm")
     # The synth / render / learn / demo commands of the docs, run for real (about 2 min in Release;
     # not in sanitizer builds, where they would take ten times that).
     if(NOT PNEUMA_SANITIZE)
@@ -161,7 +192,8 @@ if(PNEUMA_BUILD_BAKER)
                COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py $<TARGET_FILE:pneuma-bake>
                        ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/doc_commands_heavy --heavy)
       set_tests_properties("docs: the synth, render, learn and demo commands in README.md and docs/*.md run as written" PROPERTIES
-        TIMEOUT 900 FIXTURES_REQUIRED body_template ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
+        TIMEOUT 900 FIXTURES_REQUIRED body_template
+        ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache};PNEUMA_NPM_DIR=${CMAKE_BINARY_DIR}/npm")
     endif()
   endif()
 endif()
@@ -174,4 +206,43 @@ if(PNEUMA_BUILD_BAKER)
   target_compile_definitions(pneuma_character_support PUBLIC PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
   add_executable(pneuma_character_figures character_figures_main.cpp)
   target_link_libraries(pneuma_character_figures PRIVATE pneuma_character_support)
+  # The bakes onto characters nobody here made (tests/test_characters.cpp), with the shipped default
+  # model; about a minute and a half in Release, so not in the sanitizer builds.
+  if(NOT PNEUMA_SANITIZE)
+    add_executable(pneuma_character_tests main.cpp test_characters.cpp)
+    target_link_libraries(pneuma_character_tests PRIVATE pneuma_character_support doctest::doctest)
+    target_compile_definitions(pneuma_character_tests PRIVATE
+      PNEUMA_DEFAULT_MODEL_FILE="${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml")
+    doctest_discover_tests(pneuma_character_tests TEST_PREFIX "characters: " PROPERTIES TIMEOUT 600)
+  endif()
+endif()
+
+# The runtime on its WebAssembly build (PNEUMA_BUILD_WASM, cmake/PneumaWasm.cmake) under node:
+# a native program writes the inputs and the native scalar reference's results
+# (tests/wasm/make_wasm_fixtures.cpp), then tests/wasm/runtime_test.mjs drives the wasm module
+# through its ES-module wrapper. Without emscripten the test is skipped, and fails under CI=true.
+if(PNEUMA_WASM_ENABLED)
+  find_package(nlohmann_json 3.11 CONFIG REQUIRED)
+  add_executable(pneuma_wasm_fixtures wasm/make_wasm_fixtures.cpp)
+  target_link_libraries(pneuma_wasm_fixtures PRIVATE pneuma::runtime pneuma::baker_core nlohmann_json::nlohmann_json)
+  target_compile_definitions(pneuma_wasm_fixtures PRIVATE PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  set(_wasm_fix ${CMAKE_CURRENT_BINARY_DIR}/wasm_fixtures)
+  set(_recording ${PROJECT_SOURCE_DIR}/../shared/data/respiration/bio_eventrelated_100hz.csv)
+  if(NOT EXISTS ${_recording})
+    set(_recording "")
+  endif()
+  add_test(NAME "wasm: native fixtures for the node tests (assets, native scalar results, native clips)"
+           COMMAND pneuma_wasm_fixtures ${_wasm_fix} ${_recording})
+  set_tests_properties("wasm: native fixtures for the node tests (assets, native scalar results, native clips)" PROPERTIES
+    FIXTURES_SETUP wasm_fixtures)
+  add_test(NAME "wasm: the runtime's tests under node on the WebAssembly build (golden, vs native scalar, SIMD128, clips, bad assets, clip tools)"
+           COMMAND ${PNEUMA_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/wasm/runtime_test.mjs ${PNEUMA_STUDIO_DIR}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data ${_wasm_fix})
+  set_tests_properties("wasm: the runtime's tests under node on the WebAssembly build (golden, vs native scalar, SIMD128, clips, bad assets, clip tools)"
+    PROPERTIES FIXTURES_REQUIRED wasm_fixtures TIMEOUT 120)
+elseif(NOT PNEUMA_BUILD_WASM STREQUAL "OFF")
+  string(REPLACE "'" "" _why "${PNEUMA_WASM_MISSING}")
+  add_test(NAME "wasm: the runtime's tests under node on the WebAssembly build"
+           COMMAND bash -c "source ${PROJECT_SOURCE_DIR}/scripts/skip.sh; skip 'no WebAssembly build: ${_why}'")
+  set_tests_properties("wasm: the runtime's tests under node on the WebAssembly build" PROPERTIES SKIP_RETURN_CODE 77)
 endif()
