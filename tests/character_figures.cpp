@@ -229,6 +229,7 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
     const double L = m.litres_per_unit3;
     f.height_m = m.H;
     f.rest_volume_l = capped_volume_l(body, m.rest) * L;
+    f.shape_volume_l = tc.shape_triangles.empty() ? f.rest_volume_l : capped_volume_l(weld_surface(m.rest, tc.shape_triangles, tol), m.rest) * L;
     auto file_delta = [&](float s, float v) {
         std::vector<float> d = rt.delta(s, v);
         return m.file_frame ? to_file_frame(tc, d) : d;

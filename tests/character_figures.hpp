@@ -14,6 +14,7 @@ namespace pneuma::test {
 struct CharacterFigures {
     std::string name, path_kind, measurement;
     double height_m = 0, rest_volume_l = 0;
+    double shape_volume_l = 0;  // the whole figure the fitted template should resemble (TestCharacter::shape_triangles)
     double dv_at[3] = {0, 0, 0};  // volume change at s = 0.5, v = 1, 2, 3 L
     // Over s in {0.1, 0.35, 0.6, 0.85} x v in {-0.7, 0.4, 1.3, 2.6} L (off the knots):
     double max_volume_error = 0;  // max |dV - v| / max(|v|, 0.5 L)

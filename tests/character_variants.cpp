@@ -289,6 +289,9 @@ std::vector<TestCharacter> make_test_characters(const std::string& shared, const
         c.file_xyz = b.xyz;
         c.file_xyz.insert(c.file_xyz.end(), h.xyz.begin(), h.xyz.end());
         c.body_triangles = b.tri;
+        c.shape_triangles = b.tri;
+        const uint32_t nb = (uint32_t)(b.xyz.size() / 3);
+        for (uint32_t i : h.tri) c.shape_triangles.push_back(nb + i);
         out.push_back(c);
     }
     return out;

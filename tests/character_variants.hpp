@@ -27,6 +27,9 @@ struct TestCharacter {
     // Triangles (flattened indices) of the body surface to measure: the body without clothes or
     // accessories. Empty: every triangle.
     std::vector<uint32_t> body_triangles;
+    // Triangles of the whole figure the fitted template should resemble (the body and separate
+    // body parts such as a head, not clothes). Empty: body_triangles.
+    std::vector<uint32_t> shape_triangles;
     bool has_head = true;  // false for a character without a head (none of the variants today)
 };
 

@@ -65,11 +65,11 @@ const pneuma::test::TestCharacter* find(const std::string& name) {
 
 bool have_inputs(const std::string& name) {
     if (!model()) {
-        pneuma_test::skip_or_fail("the default model " + model_path() + " is absent (build the target pneuma_default_model)");
+        pneuma_test::skip("the default model " + model_path() + " is absent (build the target pneuma_default_model)");
         return false;
     }
     if (!find(name)) {
-        pneuma_test::skip_or_fail(name + ": ../shared/data (or Debian's draco_transcoder) is absent");
+        pneuma_test::skip(name + ": ../shared/data (or Debian's draco_transcoder) is absent");
         return false;
     }
     return true;
@@ -93,7 +93,7 @@ void check_targets(const pneuma::test::CharacterFigures& f, bool strict_locality
     // The bake's chest and stomach labels: the torso split by a plane into halves of equal volume.
     CHECK(f.region_volume_ratio == doctest::Approx(1.0).epsilon(0.03));
     CHECK(f.region_overlap <= 0.01);
-    if (f.proxy_volume_l > 0) CHECK(std::fabs(f.proxy_volume_l / f.rest_volume_l - 1) <= kProxyVolume);
+    if (f.proxy_volume_l > 0) CHECK(std::fabs(f.proxy_volume_l / f.shape_volume_l - 1) <= kProxyVolume);
     // What the report claims is what the test measured (both on the character).
     CHECK(f.report_volume_error <= kVolumeTol);
     CHECK(f.report_share_error <= kShareTol);
@@ -114,7 +114,7 @@ void run(const std::string& name, bool strict_locality = true) {
 }  // namespace
 
 TEST_CASE("characters: the default body (the template's topology, exact path) keeps its litres, share and still parts off the knots") {
-    if (!model()) return pneuma_test::skip_or_fail("the default model " + model_path() + " is absent");
+    if (!model()) return pneuma_test::skip("the default model " + model_path() + " is absent");
     const auto& f = template_figures();
     MESSAGE(pneuma::test::figures_table({f}));
     check_targets(f);
@@ -163,8 +163,8 @@ TEST_CASE("characters: each file's units and axes are read from its shape (the t
 
 TEST_CASE("characters: a body that cannot be closed is calibrated on the fitted template, says why, and is still measured") {
     if (!have_inputs("MakeHuman body")) return;
-    // The MakeHuman body with a 12 cm hole cut in its back: the cap would be a tenth of the
-    // torso's surface.
+    // The MakeHuman body with its back cut open (30 cm wide, from 50% to 80% of the height): the
+    // cap would cover about 5% of the body's surface.
     pneuma::test::SimpleMesh body = pneuma::test::read_makehuman_body(PNEUMA_SHARED_DATA);
     double y0 = 1e9, y1 = -1e9;
     for (size_t i = 1; i < body.xyz.size(); i += 3) y0 = std::min(y0, (double)body.xyz[i]), y1 = std::max(y1, (double)body.xyz[i]);
@@ -173,7 +173,7 @@ TEST_CASE("characters: a body that cannot be closed is calibrated on the fitted 
         double c[3] = {0, 0, 0};
         for (int k = 0; k < 3; ++k)
             for (int q = 0; q < 3; ++q) c[q] += body.xyz[body.tri[t + k] * 3 + q] / 3.0;
-        const bool hole = c[2] < 0 && std::fabs(c[0]) < 0.12 && c[1] > y0 + 0.55 * (y1 - y0) && c[1] < y0 + 0.75 * (y1 - y0);
+        const bool hole = c[2] < 0 && std::fabs(c[0]) < 0.15 && c[1] > y0 + 0.5 * (y1 - y0) && c[1] < y0 + 0.8 * (y1 - y0);
         if (!hole) kept.insert(kept.end(), body.tri.begin() + t, body.tri.begin() + t + 3);
     }
     const Character c = character_from_vertices("makehuman, open back", body.xyz, kept);
@@ -188,7 +188,7 @@ TEST_CASE("characters: a body that cannot be closed is calibrated on the fitted 
 }
 
 TEST_CASE("characters: BreathSCAPE's reconstruction keeps breathing in the torso too (held parts)") {
-    if (!model()) return pneuma_test::skip_or_fail("the default model " + model_path() + " is absent");
+    if (!model()) return pneuma_test::skip("the default model " + model_path() + " is absent");
     AlignedBytes bytes;
     REQUIRE(read_file(model_path(), bytes));
     LearnedModel lm;

@@ -25,6 +25,9 @@ namespace {
 // Below this many torso vertices a character is too coarse for breathing to take its shape
 // (RiggedFigure's box torso has a few dozen; CesiumMan's about 500).
 constexpr size_t kCoarseTorsoVertices = 150;
+// A body whose openings' caps would cover more than this share of its surface is not closed
+// (a neck opening is about 0.6% of a body's area, the two wrists and a waist cut about 1.5%).
+constexpr double kMaxCapShare = 0.03;
 
 uint32_t find(std::vector<uint32_t>& p, uint32_t a) {
     while (p[a] != a) a = p[a] = p[p[a]];
@@ -312,7 +315,7 @@ Status build_measure_surface(Context& cx) {
     if (Status st = on_character(cx, body, c); !st) return st;
     finish_surface(c);
     const bool oriented = body.bad_edges <= body.tri.size() / 300;
-    cx.character_closed = body.volume_l > 0 && body.cap_area <= 0.08 * body.area && oriented;
+    cx.character_closed = body.volume_l > 0 && body.cap_area <= kMaxCapShare * body.area && oriented;
     {
         std::vector<uint8_t> torso_vertex(cx.N, 0);
         for (size_t t = 0; t < c.region.size(); ++t)
@@ -335,8 +338,8 @@ Status build_measure_surface(Context& cx) {
         finish_surface(s);
         const std::string why = body.volume_l <= 0 ? "it encloses no positive volume (inside out?)"
                                 : !oriented ? fmt("%.0f edges are used twice in one direction (not consistently oriented)", (double)body.bad_edges)
-                                            : fmt("its %.0f openings would need caps over %.1f%% of its area (more than 8%%)",
-                                                  (double)body.openings, 100 * body.cap_area / std::max(1e-12, body.area));
+                                            : fmt("its %.0f openings would need caps over %.1f%% of its area (more than %.0f%%)",
+                                                  (double)body.openings, 100 * body.cap_area / std::max(1e-12, body.area), 100 * kMaxCapShare);
         s.notes.push_back("the character's surface cannot be closed (" + why +
                           "): calibrated on the fitted template; the report also gives the best measurement on the character");
     }
