@@ -198,6 +198,25 @@ if(PNEUMA_BUILD_BAKER)
   endif()
 endif()
 
+# Real characters (issue 13): the figures of docs/characters.md, measured on each character's
+# own mesh by the tests' own code, for the table and the real-character tests.
+if(PNEUMA_BUILD_BAKER)
+  add_library(pneuma_character_support STATIC surface_measure.cpp character_variants.cpp character_figures.cpp)
+  target_link_libraries(pneuma_character_support PUBLIC pneuma::baker PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_definitions(pneuma_character_support PUBLIC PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+  add_executable(pneuma_character_figures character_figures_main.cpp)
+  target_link_libraries(pneuma_character_figures PRIVATE pneuma_character_support)
+  # The bakes onto characters nobody here made (tests/test_characters.cpp), with the shipped default
+  # model; about a minute and a half in Release, so not in the sanitizer builds.
+  if(NOT PNEUMA_SANITIZE)
+    add_executable(pneuma_character_tests main.cpp test_characters.cpp)
+    target_link_libraries(pneuma_character_tests PRIVATE pneuma_character_support doctest::doctest)
+    target_compile_definitions(pneuma_character_tests PRIVATE
+      PNEUMA_DEFAULT_MODEL_FILE="${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml")
+    doctest_discover_tests(pneuma_character_tests TEST_PREFIX "characters: " PROPERTIES TIMEOUT 600)
+  endif()
+endif()
+
 # The runtime on its WebAssembly build (PNEUMA_BUILD_WASM, cmake/PneumaWasm.cmake) under node:
 # a native program writes the inputs and the native scalar reference's results
 # (tests/wasm/make_wasm_fixtures.cpp), then tests/wasm/runtime_test.mjs drives the wasm module
