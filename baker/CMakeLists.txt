@@ -4,7 +4,7 @@ find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 add_library(pneuma_baker_core STATIC
   io.cpp container_writer.cpp baked_writer.cpp info.cpp synthetic_asset.cpp
   clip_table.cpp clip_import.cpp clip_fit.cpp clip_writer.cpp clip_anim.cpp
-  template_mesh.cpp model_file.cpp)
+  template_mesh.cpp model_file.cpp model_compact.cpp)
 add_library(pneuma::baker_core ALIAS pneuma_baker_core)
 target_link_libraries(pneuma_baker_core PUBLIC pneuma::runtime PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(pneuma_baker_core PRIVATE -Wall -Wextra)
@@ -40,22 +40,27 @@ target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
 add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp
   tool/cmd_synth.cpp tool/cmd_render.cpp tool/cmd_learn.cpp tool/cmd_reconstruct.cpp
-  tool/cmd_preview.cpp tool/cmd_bake.cpp tool/cmd_demo.cpp)
+  tool/cmd_preview.cpp tool/cmd_bake.cpp tool/cmd_demo.cpp tool/cmd_compact.cpp)
 target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# The default learned model that ships with pneuma-bake (17.7 MB, too big to commit): learned at
-# build time by the project's own pipeline (scripts/default-model.sh: synth 6 subjects, seed 1,
-# then learn) into build/share/pneuma/, installed into share/pneuma/. `pneuma-bake demo` finds it
-# there (beside its bin/ folder). Regenerated whenever pneuma-bake is relinked (about 30 s).
-option(PNEUMA_BUILD_DEFAULT_MODEL "Learn the default model at build time (pneuma-bake demo uses it)" ON)
-if(PNEUMA_BUILD_DEFAULT_MODEL)
-  set(PNEUMA_DEFAULT_MODEL_DIR ${CMAKE_BINARY_DIR}/share/pneuma)
-  add_custom_command(OUTPUT ${PNEUMA_DEFAULT_MODEL_DIR}/default_model.pnml
-    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/default-model.sh $<TARGET_FILE:pneuma-bake> ${PNEUMA_DEFAULT_MODEL_DIR}
-    DEPENDS pneuma-bake ${PROJECT_SOURCE_DIR}/scripts/default-model.sh
-    COMMENT "Learning the default model (synth 6 subjects + learn, about 30 s)" VERBATIM)
-  add_custom_target(pneuma_default_model ALL DEPENDS ${PNEUMA_DEFAULT_MODEL_DIR}/default_model.pnml)
-  install(FILES ${PNEUMA_DEFAULT_MODEL_DIR}/default_model.pnml DESTINATION ${CMAKE_INSTALL_DATADIR}/pneuma)
-  install(DIRECTORY ${PNEUMA_DEFAULT_MODEL_DIR}/default_model_report DESTINATION ${CMAKE_INSTALL_DATADIR}/pneuma)
-endif()
+# The default learned model that ships with pneuma-bake: committed in baker/data/ (7.3 MB, .pnml
+# version 2 with packed components, made by scripts/default-model.sh from the paper-scale synthetic
+# corpus; the test "default model: ..." checks that the script reproduces it byte for byte). The
+# target pneuma_default_model (built with pneuma-bake) copies it into build/share/pneuma/, so that
+# the build tree has the install's layout; it is installed into share/pneuma/. pneuma-bake finds
+# it at ../share/pneuma/ beside its bin/ folder (docs/default-model.md).
+set(PNEUMA_DEFAULT_MODEL_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+file(GLOB _default_model_files RELATIVE ${PNEUMA_DEFAULT_MODEL_DIR} CONFIGURE_DEPENDS
+  ${PNEUMA_DEFAULT_MODEL_DIR}/default_model.pnml ${PNEUMA_DEFAULT_MODEL_DIR}/default_model_report/*)
+set(_default_model_copies)
+foreach(_f IN LISTS _default_model_files)
+  add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/share/pneuma/${_f}
+    COMMAND ${CMAKE_COMMAND} -E copy ${PNEUMA_DEFAULT_MODEL_DIR}/${_f} ${CMAKE_BINARY_DIR}/share/pneuma/${_f}
+    DEPENDS ${PNEUMA_DEFAULT_MODEL_DIR}/${_f} VERBATIM)
+  list(APPEND _default_model_copies ${CMAKE_BINARY_DIR}/share/pneuma/${_f})
+endforeach()
+add_custom_target(pneuma_default_model ALL DEPENDS ${_default_model_copies})
+add_dependencies(pneuma-bake pneuma_default_model)
+install(FILES ${PNEUMA_DEFAULT_MODEL_DIR}/default_model.pnml DESTINATION ${CMAKE_INSTALL_DATADIR}/pneuma)
+install(DIRECTORY ${PNEUMA_DEFAULT_MODEL_DIR}/default_model_report DESTINATION ${CMAKE_INSTALL_DATADIR}/pneuma)

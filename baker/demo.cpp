@@ -16,6 +16,7 @@
 #include "pneuma/baker/learn.hpp"
 #include "pneuma/baker/learned_view.hpp"
 #include "pneuma/baker/mesh_io.hpp"
+#include "pneuma/baker/model_compact.hpp"
 #include "pneuma/baker/model_file.hpp"
 #include "pneuma/baker/shape_space.hpp"
 #include "pneuma/baker/synth_corpus.hpp"
@@ -192,6 +193,7 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         LearnReport lrep;
         Stage st_learn{&progress, 0.15f, 0.55f, "learn"};
         if (Status s = learn_model(*src, LearnOptions{}, st_learn.progress(), model, &lrep); !s) return s;
+        if (Status s = compact_model(model, kCompactBitsDefault); !s) return s;
         if (Status s = write_model(model, bytes); !s) return s;
         if (Status s = write_file_atomic(dir + "/model.pnml", std::span<const uint8_t>(bytes.data(), bytes.size())); !s) return s;
         wrote("model.pnml");

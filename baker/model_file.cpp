@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pneuma/baker/container_writer.hpp"
+#include "pneuma/baker/model_compact.hpp"
 #include "pneuma/pneuma.h"
 
 namespace pneuma::baker {
@@ -34,6 +35,12 @@ Status check_model(const LearnedModel& m, const std::string& name) {
     if (M < 1 || M > PN_MODEL_MAX_BASES) return Status::error(name + ": basis_count must be 1..1024");
     if (m.bases.size() != size_t(M) * F * 9 || !all_finite(m.bases)) return Status::error(name + ": bases: M x F x 9 finite floats expected");
     if (m.components.size() != M) return Status::error(name + ": components: one per basis expected");
+    if (m.storage_bits != 0) {
+        if (m.storage_bits < 2 || m.storage_bits > PN_MODEL_PACKED_MAX_BITS) return Status::error(name + ": storage_bits must be 0 (float32) or 2..16");
+        if (m.basis_steps.size() != M) return Status::error(name + ": basis_steps: one per basis expected");
+        for (float st : m.basis_steps)
+            if (!std::isfinite(st) || !(st > 0)) return Status::error(name + ": basis_steps must be positive and finite");
+    }
     const pn_weight_table_header& h = m.table_header;
     if (h.kind != PN_TABLE_CUBIC_S_LINEAR_V || h.v_knots != 0 || h.basis_count != M || h.s_knots < 2 || h.s_knots > 1024 ||
         !std::isfinite(h.s_min) || !std::isfinite(h.s_max) || !(h.s_min < h.s_max) || !std::isfinite(h.v_min) ||
@@ -151,7 +158,10 @@ Status write_model(const LearnedModel& m, std::vector<uint8_t>& out) {
     for (const std::string& n : t.part_names) append_pod(b, make_joint(n));
     w.add(PN_SECTION_PART_NAMES, b);
     w.add(PN_SECTION_ANCHOR, bytes_of(t.anchor));
-    w.add(PN_SECTION_SHAPE_BASES, bytes_of(m.bases));
+    if (m.storage_bits)
+        w.add(PN_SECTION_SHAPE_BASES_PACKED, pack_components(m));
+    else
+        w.add(PN_SECTION_SHAPE_BASES, bytes_of(m.bases));
     w.add(PN_SECTION_SHAPE_STATS, bytes_of(m.components));
     b.clear();
     append_pod(b, m.table_header);
@@ -180,7 +190,7 @@ Status write_model(const LearnedModel& m, std::vector<uint8_t>& out) {
         if (meta.is_discarded() || !meta.is_object()) return Status::error("model: metadata is not a JSON object");
     }
     w.add(PN_SECTION_META, std::span<const uint8_t>((const uint8_t*)m.metadata_json.data(), m.metadata_json.size()));
-    out = w.finish(PN_MAGIC_MODEL, PN_MODEL_VERSION);
+    out = w.finish(PN_MAGIC_MODEL, m.storage_bits ? 2u : 1u);
     return {};
 }
 
@@ -232,8 +242,15 @@ Status read_model(std::span<const uint8_t> bytes, const std::string& name, Learn
     std::memcpy(t.anchor.data(), p, t.anchor.size() * 4);
     if (Status s = validate_template(t, name + ": template"); !s) return s;
 
-    if (Status s = rd.take(PN_SECTION_SHAPE_BASES, "GBAS", M * F * 36, p); !s) return s;
-    if (Status s = copy_floats(p, M * F * 9, m.bases, name + ": GBAS"); !s) return s;
+    if (c.header.version == 1) {
+        if (Status s = rd.take(PN_SECTION_SHAPE_BASES, "GBAS", M * F * 36, p); !s) return s;
+        if (Status s = copy_floats(p, M * F * 9, m.bases, name + ": GBAS"); !s) return s;
+    } else {
+        uint64_t size = 0;
+        p = (const uint8_t*)pn_container_section(&c, PN_SECTION_SHAPE_BASES_PACKED, &size);
+        if (!p) return Status::error(name + ": missing section GBPK (version 2 stores the components packed)");
+        if (Status s = unpack_components({p, size}, M, F, name, m); !s) return s;
+    }
     if (Status s = rd.take(PN_SECTION_SHAPE_STATS, "GSTA", M * sizeof(pn_model_component), p); !s) return s;
     m.components.resize(M);
     std::memcpy(m.components.data(), p, M * sizeof(pn_model_component));
@@ -361,6 +378,10 @@ std::string describe_model_json(const LearnedModel& m) {
                      {"female", m.has_gender[1]},
                      {"rest_volume_l", {m.rest_volume_l[0], m.rest_volume_l[1]}}};
     j["basis_count"] = m.basis_count;
+    if (m.storage_bits)
+        j["component_storage"] = {{"kind", "packed integers (.pnml version 2)"}, {"bits", m.storage_bits}, {"steps", m.basis_steps}};
+    else
+        j["component_storage"] = {{"kind", "float32 (.pnml version 1)"}};
     j["variance_explained"] = m.variance_explained;
     nlohmann::json comps = nlohmann::json::array();
     for (const pn_model_component& k : m.components)

@@ -82,9 +82,19 @@ std::vector<ScanPlan> plan_scans(Rng& rng, const BreathingTraits& t, const Synth
     // Each draw is its own statement: function arguments are evaluated in an unspecified order
     // (g++ and clang differ), which would make the corpus depend on the compiler.
     trial_s[T_NORMAL] = std::clamp(t.normal_share + rng.normal(0, 0.03), 0.05, 0.95);
-    // Deliberate chest breathing: the rib cage does nearly all of it; stomach breathing the reverse.
+    // Deliberate chest breathing: the rib cage does nearly all of it.
     trial_s[T_CHEST] = std::clamp(rng.normal(0.88, 0.04), 0.05, 0.95);
-    trial_s[T_STOMACH] = std::clamp(rng.normal(0.15, 0.05), 0.05, 0.95);
+    // Stomach breathing on instruction: how far a subject gets from their own quiet share
+    // towards the belly alone varies between people (the paper, section 6.2: the instructed
+    // trials give "only a crude classification of the type of breathing"). A subject gets a
+    // share 1 - 0.8 u^2 (u uniform) of the way from the quiet share to 0.02: most nearly all of
+    // it, some only a fifth, so these trials spread from s = 0.05 to about 0.65 and fill the
+    // middle type bins too, while the trials near 0.1 that set the stomach direction stay the
+    // majority. u comes from one normal draw (through its distribution function): as many draws
+    // as before, so the rest of the corpus is unchanged.
+    const double u = 0.5 * std::erfc(-rng.normal() / std::sqrt(2.0));
+    const double belly_control = 1.0 - 0.8 * u * u;
+    trial_s[T_STOMACH] = std::clamp(t.normal_share - belly_control * (t.normal_share - 0.02), 0.05, 0.95);
     // Extremes: bigger breaths are more rib-cage led (Verschakelen 1995).
     trial_s[T_FULL_INHALE] = std::clamp(t.normal_share + 0.08 + rng.normal(0, 0.03), 0.05, 0.95);
     trial_s[T_FULL_EXHALE] = std::clamp(t.normal_share + rng.normal(0, 0.03), 0.05, 0.95);

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs the main job: the quick-start sample (bake a small
 # asset, load it in place, breathe it, print what it did), then `pneuma-bake demo` (the default
-# learned model, learned at build time by the target pneuma_default_model -> bake onto two
-# bodies -> clip -> GLB, heat maps, plots, out/demo/index.html).
+# learned model, committed in baker/data and copied into build/share by the target
+# pneuma_default_model -> bake onto two bodies -> clip -> GLB, heat maps, plots, out/demo/index.html).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh

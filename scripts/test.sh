@@ -4,8 +4,8 @@
 # NEON build under qemu, the benchmark's smoke run, every libFuzzer harness for 60 s, and last
 # the full suite (its CTest summary closes the log).
 # STAGES="fuzz asan" runs only the named stages (build consumer nosimd asan tsan clang
-# defaultmodel neon bench fuzz suite; consumer, bench and suite need build, defaultmodel build
-# and clang); unset runs them all.
+# defaultmodel neon bench fuzz suite; consumer, bench and suite need build, defaultmodel needs
+# clang); unset runs them all.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-2}
@@ -37,7 +37,7 @@ fi
 if want asan; then
   step "ASan + UBSan"
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=address,undefined \
-    -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_DEFAULT_MODEL=OFF >/dev/null
+    -DPNEUMA_BUILD_BENCH=OFF >/dev/null
   cmake --build build-asan -j"$JOBS"
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure)
 fi
@@ -53,13 +53,15 @@ if want clang; then
   cmake -S . -B build-clang -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
     -DPNEUMA_BUILD_BENCH=OFF >/dev/null
   cmake --build build-clang -j"$JOBS"
-  # The docs' heavy commands run in the Release suite; under clang they would only repeat it.
-  (cd build-clang && ctest -j"$JOBS" --output-on-failure -E "commands in README.md and docs/\*.md run as written")
+  # The docs' heavy commands run in the Release suite; under clang they would only repeat it. The
+  # default model's tests run in the next stage.
+  (cd build-clang && ctest -j"$JOBS" --output-on-failure -E "commands in README.md and docs/\*.md run as written|^default model: ")
 fi
 if want defaultmodel; then
-  step "default model: the g++ and clang builds learn the same bytes"
-  cmp build/share/pneuma/default_model.pnml build-clang/share/pneuma/default_model.pnml
-  echo "default_model.pnml: identical bytes from g++ and clang"
+  # The suite stage runs the same test in the g++ build: both compilers' synth + learn + compact
+  # must give the committed bytes (about 2 minutes).
+  step "default model: the clang build regenerates the committed default_model.pnml byte for byte"
+  (cd build-clang && ctest --output-on-failure -R "^default model: scripts/default-model.sh")
 fi
 if want neon; then
   step "AArch64 NEON under qemu"

@@ -53,13 +53,16 @@ if(PNEUMA_BUILD_BAKER)
   find_package(nlohmann_json 3.11 CONFIG REQUIRED)
   add_library(pneuma_corpus_fixture STATIC corpus_fixture.cpp)
   target_link_libraries(pneuma_corpus_fixture PUBLIC pneuma::baker Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
-  add_executable(pneuma_learn_tests main.cpp test_learn.cpp test_learn_synth.cpp test_learn_tool.cpp)
+  add_executable(pneuma_learn_tests main.cpp test_learn.cpp test_learn_synth.cpp test_learn_tool.cpp test_model_compact.cpp)
   target_link_libraries(pneuma_learn_tests PRIVATE pneuma_corpus_fixture doctest::doctest)
   target_compile_definitions(pneuma_learn_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>"
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   add_dependencies(pneuma_learn_tests pneuma-bake)
   doctest_discover_tests(pneuma_learn_tests TEST_PREFIX "learn: " PROPERTIES
     ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_REQUIRED body_template)
+  # What the compact storage of a learned model changes on baked characters (default_model_check.sh).
+  add_executable(pneuma_compare_bakes compare_bakes.cpp)
+  target_link_libraries(pneuma_compare_bakes PRIVATE pneuma::baker)
   add_executable(pneuma_make_corpus make_corpus.cpp)
   target_link_libraries(pneuma_make_corpus PRIVATE pneuma_corpus_fixture)
 
@@ -134,14 +137,27 @@ if(PNEUMA_BUILD_BAKER)
     SKIP_RETURN_CODE 77 TIMEOUT 300 FIXTURES_REQUIRED demo_output)
 endif()
 
-# The default model that ships with pneuma-bake (baker/CMakeLists.txt, learned at build time)
-# is reproducible: the same pipeline run again gives the same bytes.
-if(PNEUMA_BUILD_BAKER AND PNEUMA_BUILD_DEFAULT_MODEL)
-  add_test(NAME "default model: synth + learn again, and demo --relearn, give the shipped default_model.pnml byte for byte"
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/default_model_check.sh $<TARGET_FILE:pneuma-bake>
-                   ${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml ${CMAKE_CURRENT_BINARY_DIR}/default_model_regen)
-  set_tests_properties("default model: synth + learn again, and demo --relearn, give the shipped default_model.pnml byte for byte" PROPERTIES
-    TIMEOUT 300 FIXTURES_REQUIRED body_template ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
+# The default model committed in baker/data/ is reproducible: scripts/default-model.sh run again
+# gives the same bytes (about 2 minutes on 2 cores, 3.3 GB: not in sanitizer builds). Then what
+# its compact storage changes for the user: the float32 model the script learned and the committed
+# compact one, baked onto the demo's default body (exact path) and CesiumMan (transfer path) and
+# evaluated by the runtime off the table knots (about 40 s).
+if(PNEUMA_BUILD_BAKER AND NOT PNEUMA_SANITIZE)
+  set(_regen ${CMAKE_CURRENT_BINARY_DIR}/default_model_regen)
+  add_test(NAME "default model: scripts/default-model.sh reproduces the committed default_model.pnml and its report, and demo learns the same"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/default_model_check.sh $<TARGET_FILE:pneuma-bake> ${PROJECT_SOURCE_DIR}/baker/data ${_regen})
+  set_tests_properties("default model: scripts/default-model.sh reproduces the committed default_model.pnml and its report, and demo learns the same"
+    PROPERTIES TIMEOUT 1500 FIXTURES_REQUIRED body_template FIXTURES_SETUP default_model_float
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
+  set(_cesium ${PROJECT_SOURCE_DIR}/../shared/data/characters/CesiumMan.glb)
+  if(NOT EXISTS ${_cesium})
+    set(_cesium "")
+  endif()
+  add_test(NAME "default model: its compact storage moves baked vertices by under 0.01 mm and the volume by under 1e-4 L (default body, CesiumMan)"
+           COMMAND pneuma_compare_bakes ${_regen}/float.pnml ${PROJECT_SOURCE_DIR}/baker/data/default_model.pnml --default-body ${_cesium}
+                   --max-mm 0.01 --max-volume-l 1e-4)
+  set_tests_properties("default model: its compact storage moves baked vertices by under 0.01 mm and the volume by under 1e-4 L (default body, CesiumMan)"
+    PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED "body_template;default_model_float" ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}")
 endif()
 
 # Every pneuma-bake command shown in README.md and docs/*.md: options checked against the

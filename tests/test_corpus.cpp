@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -131,10 +132,15 @@ TEST_CASE("corpus: manifest, template and scans follow the documented format, gr
     CHECK(trials["stomach"] == 4);
     CHECK(trials["full_inhale"] == 2);
     CHECK(trials["full_exhale"] == 2);
-    // Trials differ the way they should: chest trials have high chest share, stomach trials low.
+    // Trials differ the way they should: chest trials have high chest share, stomach trials a
+    // lower one than their subject's quiet breathing (by at least a fifth of the way to 0.02).
+    std::map<std::string, double> normal_share;
+    for (const auto& g : gt["trials"])
+        if (g["trial"] == "normal") normal_share[g["subject"].get<std::string>()] = g["s"].get<double>();
+    REQUIRE(normal_share.size() == 2);
     for (const auto& g : gt["scans"]) {
         if (g["trial"] == "chest") CHECK(g["s"].get<double>() > 0.7);
-        if (g["trial"] == "stomach") CHECK(g["s"].get<double>() < 0.35);
+        if (g["trial"] == "stomach") CHECK(g["s"].get<double>() < normal_share[g["subject"].get<std::string>()] - 0.05);
         if (g["trial"] == "full_exhale") CHECK(g["v_l"].get<double>() < -0.5);
         if (g["trial"] == "full_inhale") CHECK(g["v_l"].get<double>() > 1.5);
     }

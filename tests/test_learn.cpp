@@ -16,6 +16,7 @@
 #include <map>
 
 #include "corpus_fixture.hpp"
+#include "model_edit.hpp"
 #include "pneuma/baker/breathscape.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/learn.hpp"
@@ -153,22 +154,10 @@ TEST_CASE("golden v1 .pnml decodes") {
 }
 
 namespace {
-// The golden model with one section's bytes changed by `edit` and the checksum made right, so
-// the change reaches the model reader's own validation.
+// The golden model with one section's bytes changed by `edit` and the checksum made right.
 template <class Edit>
 Status read_edited(uint32_t kind, Edit edit) {
-    AlignedBytes bytes;
-    REQUIRE(read_file(std::string(PNEUMA_TEST_DATA) + "/golden_v1.pnml", bytes).ok());
-    pn_container c;
-    REQUIRE(pn_container_open(bytes.data(), bytes.size(), PN_MAGIC_MODEL, PN_MODEL_VERSION, &c) == PN_OK);
-    uint64_t size = 0;
-    const uint8_t* at = (const uint8_t*)pn_container_section(&c, kind, &size);
-    REQUIRE(at);
-    edit(bytes.data() + (at - bytes.data()), size);
-    const uint32_t crc = pn_crc32(0, bytes.data() + PN_HEADER_SIZE, bytes.size() - PN_HEADER_SIZE);
-    std::memcpy(bytes.data() + 24, &crc, 4);
-    LearnedModel m;
-    return read_model(bytes.span(), "edited.pnml", m);
+    return pneuma_test::read_edited_model(std::string(PNEUMA_TEST_DATA) + "/golden_v1.pnml", kind, edit);
 }
 }  // namespace
 

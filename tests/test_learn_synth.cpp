@@ -37,7 +37,8 @@ constexpr uint64_t kSeed = 11;
 // synthesize and learn in Release, 1.5 GB of shape matrix). The directions are fitted to the
 // trials' slopes, whose noise falls with the number of scans: components 1-2 are 12 deg from
 // synth's directions with 8 subjects x 8 scans, 8 deg with 24 x 10 and 4.4 deg with 48 x 12
-// (22, 13 and 8.7 deg in the gradient domain).
+// (22, 13 and 8.7 deg in the gradient domain), measured before the stomach trials spread over
+// s 0.05-0.65; 48 x 12 now gives 4.8 and 9.0 deg.
 constexpr int kPlaneSubjects = 48, kPlaneScansPerTrial = 12;
 
 struct SynthCorpus {
@@ -456,7 +457,7 @@ TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from 
     MESSAGE("held-out prediction RMS on the torso " << rms * 1e3 << " mm over " << test.size() << " scans; registration noise "
                                                    << noise * 1e3 << " mm; without breathing " << rms_rest * 1e3 << " mm");
     CHECK(rms_own < rms_population);
-    CHECK(rms <= 1.3 * rms_population);  // measured 1.01 (seed 11), 1.17 (12), 1.20 (13)
+    CHECK(rms <= 1.3 * rms_population);  // measured 1.03 (seed 11; 1.01 before the stomach trials spread), 1.17 (12), 1.20 (13)
     CHECK(rms < 2.0 * noise);
     CHECK(rms < 0.5 * rms_rest);
 }

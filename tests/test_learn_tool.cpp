@@ -146,3 +146,33 @@ TEST_CASE("pneuma-bake info rejects a damaged model") {
     CHECK(r.code == 1);
     CHECK(contains(r.out, "checksum"));
 }
+
+TEST_CASE("pneuma-bake compact writes a version-2 model that info, reconstruct and bake read, and refuses bad options") {
+    const std::string dir = corpus_dir();
+    const std::string model = dir + "/model.pnml", compact = dir + "/model_v2.pnml";
+    if (!fs::exists(model)) REQUIRE(run("learn " + dir + " --out " + model + " --quiet").code == 0);
+    Run r = run("compact " + model + " --out " + compact);
+    INFO(r.out);
+    REQUIRE(r.code == 0);
+    CHECK(contains(r.out, "14-bit integers"));
+    CHECK(contains(r.out, "largest change"));
+    CHECK(fs::file_size(compact) < fs::file_size(model));
+    r = run("info " + compact);
+    CHECK(r.code == 0);
+    CHECK(contains(r.out, "\"GBPK\""));
+    CHECK(contains(r.out, "packed integers (.pnml version 2)"));
+    CHECK(run("reconstruct --model " + compact + " --s 0.5 --v 1 --out " + dir + "/v2.obj").code == 0);
+    CHECK(run("bake --model " + compact + " --character " + dir + "/v2.obj --out " + dir + "/v2.pnb").code == 0);
+    // --bits outside 2..16, a missing --out, a damaged input: clear errors, nothing written.
+    r = run("compact " + model + " --out " + dir + "/b.pnml --bits 20");
+    CHECK(r.code != 0);
+    CHECK(contains(r.out, "--bits"));
+    CHECK(!fs::exists(dir + "/b.pnml"));
+    r = run("compact " + model);
+    CHECK(r.code != 0);
+    CHECK(contains(r.out, "--out"));
+    r = run("compact " + dir + "/missing.pnml --out " + dir + "/b.pnml");
+    CHECK(r.code != 0);
+    CHECK(contains(r.out, "missing.pnml"));
+    CHECK(!fs::exists(dir + "/b.pnml"));
+}

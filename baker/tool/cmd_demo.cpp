@@ -28,7 +28,8 @@ int cmd_demo(const Args& args) {
         "  --model: the learned model to bake (default: the default model that ships with pneuma-bake,\n"
         "  share/pneuma/default_model.pnml beside its bin/ folder, with its training report in\n"
         "  share/pneuma/default_model_report/); --relearn, --subjects or --seed: synthesise a corpus and\n"
-        "  learn a model instead (6 subjects, seed 1 by default: the default model's settings)\n"
+        "  learn a model instead (58 subjects, 15 scans per trial, seed 1 by default: the default model's\n"
+        "  settings, about 2 minutes; fewer subjects learn faster)\n"
         "  --recording: a respiration belt CSV at 100 Hz for the clip (default: ../shared/data/respiration/\n"
         "  bio_eventrelated_100hz.csv when present, else procedural rest breathing)";
     baker::DemoOptions o;
@@ -77,7 +78,8 @@ int cmd_demo(const Args& args) {
         if (std::filesystem::exists(def)) o.recording = def;
     }
     if (!missing_default.empty() && !quiet)
-        std::printf("the default model is not built (no %s: build the target pneuma_default_model); learning one\n", missing_default.c_str());
+        std::printf("the default model is missing (no %s: the target pneuma_default_model copies it there, or set PNEUMA_DEFAULT_MODEL); "
+                    "learning one (about 2 minutes)\n", missing_default.c_str());
     ProgressBar bar;
     baker::Progress p;
     if (!quiet) p = {&ProgressBar::draw, &bar};

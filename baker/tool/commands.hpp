@@ -22,6 +22,7 @@ int cmd_breath(const Args& args);
 int cmd_synth(const Args& args);
 int cmd_render(const Args& args);
 int cmd_learn(const Args& args);
+int cmd_compact(const Args& args);
 int cmd_reconstruct(const Args& args);
 int cmd_preview(const Args& args);
 int cmd_bake(const Args& args);

@@ -22,6 +22,8 @@ const Command kCommands[] = {
     {"synth", "write a synthetic breathing-scan corpus (progress bar)", "synth --out DIR [--subjects N ...]", &cmd_synth},
     {"render", "PNG pictures: template, subjects, chest vs stomach inhale", "render --out DIR [--template F]", &cmd_render},
     {"learn", "learn the breathing model from registered scans", "learn CORPUS --out model.pnml", &cmd_learn},
+    {"compact", "store a model's components as packed integers (.pnml version 2, a third of the size)",
+     "compact MODEL.pnml --out OUT.pnml", &cmd_compact},
     {"reconstruct", "BreathSCAPE mesh for (s, v, gender) from a model", "reconstruct --model M --s S --v V --out mesh.obj", &cmd_reconstruct},
     {"bake", "bake a breathing model onto a character: .pnb, glTF with morph targets, report",
      "bake --model M --character C --out O.pnb", &cmd_bake},

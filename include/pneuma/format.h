@@ -130,7 +130,9 @@ typedef struct pn_pose_header {
 
 /* ---- Learned model (.pnml), written and read by the baker (pneuma::baker::write_model /
  * read_model); the runtime never reads it. docs/format.md, section "Learned model". ---- */
-#define PN_MODEL_VERSION 1u
+/* Version 1: the components G_m as float32 (GBAS). Version 2: the same sections, with GBAS replaced
+ * by GBPK, the components as packed integers (pneuma::baker::compact_model). Readers read both. */
+#define PN_MODEL_VERSION 2u
 
 #define PN_SECTION_MODEL_INFO PN_FOURCC('M', 'I', 'N', 'F')  /* pn_model_info */
 #define PN_SECTION_TEMPLATE_VERTICES PN_FOURCC('T', 'V', 'R', 'T') /* float[vertex_count][3] */
@@ -138,7 +140,8 @@ typedef struct pn_pose_header {
 #define PN_SECTION_TEMPLATE_LABELS PN_FOURCC('T', 'L', 'A', 'B') /* uint8 part[F], uint8 region[F] */
 #define PN_SECTION_PART_NAMES PN_FOURCC('P', 'A', 'R', 'T') /* part_count x pn_pose_joint */
 #define PN_SECTION_ANCHOR PN_FOURCC('A', 'N', 'C', 'H')      /* uint32[anchor_count] vertex indices */
-#define PN_SECTION_SHAPE_BASES PN_FOURCC('G', 'B', 'A', 'S') /* float[M][F][9]: G_m, 3x3 row-major per triangle */
+#define PN_SECTION_SHAPE_BASES PN_FOURCC('G', 'B', 'A', 'S') /* float[M][F][9]: G_m, 3x3 row-major per triangle (version 1) */
+#define PN_SECTION_SHAPE_BASES_PACKED PN_FOURCC('G', 'B', 'P', 'K') /* pn_model_packed_header + steps, widths, bits (version 2) */
 #define PN_SECTION_SHAPE_STATS PN_FOURCC('G', 'S', 'T', 'A') /* M x pn_model_component */
 #define PN_SECTION_TYPE_BINS PN_FOURCC('T', 'B', 'I', 'N')   /* bin_count x pn_model_type_bin */
 #define PN_SECTION_MEAN_SHAPE PN_FOURCC('M', 'S', 'H', 'P')  /* float[2][F][9]: mean intrinsic shape D per gender */
@@ -184,6 +187,18 @@ typedef struct pn_model_component {
     float volume_correlation; /* Pearson correlation of b_m with v over the training scans */
     float reserved;
 } pn_model_component; /* 16 bytes */
+
+/* GBPK (version 2): entry j of triangle t of component m is step[m] * q, q an integer. After the
+ * header: float step[M] (finite, > 0), uint8 width[M][F] (0..bits; 0: the triangle's 9 entries are
+ * 0), then the bit stream: for each m, t and j in order, q as a width[m][t]-bit two's-complement
+ * integer, least significant bit first, from bit 0 of the stream's first byte on without gaps;
+ * zero bits fill the last byte. Section size = 16 + 4 M + M F + ceil(9 * sum(width) / 8). */
+#define PN_MODEL_PACKED_MAX_BITS 16u
+
+typedef struct pn_model_packed_header {
+    uint32_t bits;        /* B, 2..PN_MODEL_PACKED_MAX_BITS: the writer rounds to |q| <= 2^(B-1) - 1 */
+    uint32_t reserved[3]; /* 0 */
+} pn_model_packed_header; /* 16 bytes */
 
 #define PN_BIN_DATA 0u         /* knot from this bin's trials */
 #define PN_BIN_SPARSE 1u       /* from fewer trials than the learner's minimum; flagged in the report */

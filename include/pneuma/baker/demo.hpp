@@ -1,5 +1,5 @@
 // `pneuma-bake demo`: the whole pipeline in one command, for a first look (README, issue 8).
-// the default learned model (or synth a small corpus -> learn: .pnml + training report) -> bake onto the default body and
+// the default learned model (or synth a corpus -> learn -> compact: .pnml + training report) -> bake onto the default body and
 // a second, clearly different shape-space body (.pnb, GLB with morph targets and a breathing
 // animation, heat maps, bake reports) -> a breath clip (procedural, or the real recording
 // when given) -> an HTML page (index.html) that shows all of it.
@@ -16,8 +16,11 @@ namespace pneuma::baker {
 
 struct DemoOptions {
     std::string out = "pneuma-demo";  // output folder (created; its corpus/ subfolder is replaced)
-    int subjects = 6;                 // synthetic corpus size (6: about 15 s to learn)
-    int scans_per_trial = 4;
+    // The synthetic corpus when learning in the run: the default model's settings
+    // (scripts/default-model.sh: 2,842 scans, about 80 s to synthesise and learn on 2 cores);
+    // the learned model is stored compact like the default one (model_compact.hpp).
+    int subjects = 58;
+    int scans_per_trial = 15;
     uint64_t seed = 1;
     float clip_seconds = 30.f;        // procedural clip length (rest breathing)
     std::string recording;            // a respiration CSV (belt at 100 Hz); empty: procedural clip

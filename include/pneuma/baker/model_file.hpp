@@ -26,6 +26,11 @@ struct LearnedModel {
     uint32_t basis_count = 0;
     std::vector<float> bases;
     std::vector<pn_model_component> components;  // basis_count
+    // How write_model stores the components: 0 = float32 (.pnml version 1); 2..16 = integers of
+    // at most that many bits times a step per component (version 2, model_compact.hpp), where
+    // every entry of G_m is a multiple of basis_steps[m].
+    uint32_t storage_bits = 0;
+    std::vector<float> basis_steps;
 
     // w_m(s, v), stored exactly as the .pnb weight table (PN_TABLE_CUBIC_S_LINEAR_V):
     // table[k][m][2] = {intercept, slope} at s_k = s_min + k (s_max - s_min) / (s_knots - 1).
@@ -53,10 +58,12 @@ struct LearnedModel {
     size_t part_count() const { return mesh.part_names.size(); }
 };
 
-// Serializes `model` (validated first) into a .pnml image. Deterministic: same model, same bytes.
+// Serializes `model` (validated first) into a .pnml image: version 1 (float32 components) when
+// storage_bits is 0, version 2 (packed components, compact_model) otherwise. Deterministic: same
+// model, same bytes.
 Status write_model(const LearnedModel& model, std::vector<uint8_t>& out);
 
-// Reads a .pnml image: container (magic, version, checksum, sections), every count against the
+// Reads a .pnml image of version 1 or 2: container (magic, version, checksum, sections), every count against the
 // section sizes and the format's limits before anything is allocated, every index, label, float
 // and name. `name` (usually the path) prefixes errors.
 Status read_model(std::span<const uint8_t> bytes, const std::string& name, LearnedModel& out);
