@@ -138,10 +138,10 @@ if(PNEUMA_BUILD_BAKER)
 endif()
 
 # The default model committed in baker/data/ is reproducible: scripts/default-model.sh run again
-# gives the same bytes (about 2 minutes on 2 cores, 3.3 GB: not in sanitizer builds). Then what
-# its compact storage changes for the user: the float32 model the script learned and the committed
-# compact one, baked onto the demo's default body (exact path) and CesiumMan (transfer path) and
-# evaluated by the runtime off the table knots (about 40 s).
+# gives the same bytes (about 2 minutes on 2 idle cores, 3.3 GB: not in sanitizer builds). Then
+# what its compact storage changes for the user: the float32 model the script learned and the
+# committed compact one, baked onto the demo's default body (exact path) and CesiumMan (transfer
+# path) and evaluated by the runtime off the table knots (10-25 s).
 if(PNEUMA_BUILD_BAKER AND NOT PNEUMA_SANITIZE)
   set(_regen ${CMAKE_CURRENT_BINARY_DIR}/default_model_regen)
   add_test(NAME "default model: scripts/default-model.sh reproduces the committed default_model.pnml and its report, and demo learns the same"
