@@ -28,8 +28,8 @@ add_library(pneuma_baker STATIC baker.cpp clip_gltf.cpp
   synth_corpus.cpp mesh_import.cpp gltf_mesh_read.cpp pictures.cpp
   shape_fitter.cpp breathscape.cpp learn.cpp training_report.cpp svg.cpp mesh_io.cpp corpus_dir.cpp
   tinygltf_impl.cpp gltf_import.cpp obj_import.cpp character_import.cpp joint_map.cpp
-  gltf_export.cpp morph_targets.cpp preview.cpp
-  bake.cpp bake_geometry.cpp poisson.cpp synthetic_model.cpp learned_view.cpp bake_clip.cpp demo.cpp)
+  gltf_export.cpp gltf_animations.cpp morph_targets.cpp preview.cpp
+  bake.cpp bake_geometry.cpp poisson.cpp synthetic_model.cpp learned_view.cpp bake_clip.cpp demo.cpp studio.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 # tinygltf is compiled here (tinygltf_impl.cpp) with Draco decoding, not Debian's libtinygltf
 # (built without Draco); Draco is the shared library (the static one carries its own tinygltf,
@@ -38,10 +38,13 @@ target_link_libraries(pneuma_baker PUBLIC pneuma::baker_core Threads::Threads dr
   PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen glm::glm PkgConfig::STB)
 target_compile_options(pneuma_baker PRIVATE -Wall -Wextra)
 
-add_executable(pneuma-bake tool/main.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp
+# Its command line is CLI11's (header-only): subcommands, --help per subcommand, typed options
+# with defaults and checks.
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(pneuma-bake tool/main.cpp tool/command_line.cpp tool/cmd_info.cpp tool/cmd_clip.cpp tool/cmd_breath.cpp
   tool/cmd_synth.cpp tool/cmd_render.cpp tool/cmd_learn.cpp tool/cmd_reconstruct.cpp
-  tool/cmd_preview.cpp tool/cmd_bake.cpp tool/cmd_demo.cpp tool/cmd_compact.cpp)
-target_link_libraries(pneuma-bake PRIVATE pneuma::baker)
+  tool/cmd_preview.cpp tool/cmd_bake.cpp tool/cmd_demo.cpp tool/cmd_studio.cpp tool/cmd_compact.cpp)
+target_link_libraries(pneuma-bake PRIVATE pneuma::baker CLI11::CLI11)
 install(TARGETS pneuma-bake RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The default learned model that ships with pneuma-bake: committed in baker/data/ (7.3 MB, .pnml

@@ -5,13 +5,13 @@
 # and the training report too (report.json without its timings, summary.txt without its timing
 # line, the figures and compact.txt byte for byte). Then checks that `pneuma-bake demo`'s own
 # learning path (the same settings through the library calls) learns the same bytes as the
-# commands, on a 4-subject corpus (the subject count is the only setting changed). Keeps the
-# learned float32 model in SCRATCH/float.pnml for the compression check (the next test).
-# About 2 minutes on 2 idle cores (3.3 GB of memory).
-# usage: tests/default_model_check.sh PNEUMA_BAKE COMMITTED_DIR SCRATCH_DIR
+# commands, on a 4-subject corpus (the subject count is the only setting changed), and writes
+# GLBs the glTF Validator passes. Keeps the learned float32 model in SCRATCH/float.pnml for the
+# compression check (the next test). About 2 minutes on 2 idle cores (3.3 GB of memory).
+# usage: tests/default_model_check.sh PNEUMA_BAKE COMMITTED_DIR SCRATCH_DIR [NPM_DIR]
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
-bake=$1 committed=$2 scratch=$3
+bake=$1 committed=$2 scratch=$3 npm_dir=${4:-$here/build/npm}
 shipped="$committed/default_model.pnml"
 [ -f "$shipped" ] || { echo "FAIL: $shipped is missing"; exit 1; }
 rm -rf "$scratch"
@@ -44,4 +44,10 @@ echo "training report (figures, compact.txt, summary, report.json): identical"
 "$bake" demo --subjects 4 --seed 1 --quiet --out "$scratch/demo"
 cmp "$scratch/small.pnml" "$scratch/demo/model.pnml" || { echo "FAIL: pneuma-bake demo --subjects 4 learned a different model than synth + learn + compact"; exit 1; }
 echo "pneuma-bake demo --subjects 4: the same model.pnml as synth + learn + compact"
+shopt -s nullglob
+glbs=("$scratch"/demo/*.glb)
+[ ${#glbs[@]} -ge 1 ] || { echo "FAIL: pneuma-bake demo --subjects 4 wrote no GLB"; exit 1; }
+rc=0
+bash "$here/scripts/validate-gltf.sh" --npm-dir "$npm_dir" "${glbs[@]}" || rc=$?
+[ "$rc" -eq 0 ] || [ "$rc" -eq 77 ] || { echo "FAIL: the demo's GLBs do not pass the glTF Validator"; exit 1; }
 rm -rf "$scratch/regen" "$scratch/small_corpus" "$scratch/small_float.pnml" "$scratch/small_float.pnml.report" "$scratch/small.pnml" "$scratch/demo"
