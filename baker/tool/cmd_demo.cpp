@@ -55,7 +55,8 @@ int run_demo(DemoArgs& a) {
     if (o.studio_character.empty() && std::filesystem::exists("../shared/data/characters/CesiumMan.glb"))
         o.studio_character = "../shared/data/characters/CesiumMan.glb";
     if (!missing_default.empty() && !quiet)
-        std::printf("the default model is not built (no %s: build the target pneuma_default_model); learning one\n", missing_default.c_str());
+        std::printf("the default model is missing (no %s: the target pneuma_default_model copies it there, or set PNEUMA_DEFAULT_MODEL); "
+                    "learning one (about 2 minutes)\n", missing_default.c_str());
     ProgressBar bar;
     baker::Progress p;
     if (!quiet) p = {&ProgressBar::draw, &bar};
@@ -93,7 +94,7 @@ Runner cmd_demo(CLI::App& app) {
     a->model_report = app.add_option("--model-report", a->o.model_report, "that model's training report folder, for the page")
                           ->type_name("DIR")->default_str("MODEL_report/ or MODEL.pnml.report/")->needs(model);
     CLI::Option* relearn = app.add_flag("--relearn", a->relearn, "synthesise a corpus and learn a model in the run, with the default "
-                                        "model's settings");
+                                        "model's settings (58 subjects, 15 scans per trial, seed 1: about 2 minutes, 3.3 GB)");
     a->subjects = app.add_option("--subjects", a->o.subjects, "--relearn with this many subjects")->type_name("N")->check(in_range(2, 200));
     a->seed = app.add_option("--seed", a->o.seed, "--relearn with this corpus seed")->type_name("S")->check(at_least(0));
     model->excludes(relearn)->excludes(a->subjects)->excludes(a->seed);

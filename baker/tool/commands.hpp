@@ -22,6 +22,7 @@ Runner cmd_breath(CLI::App& sub);
 Runner cmd_synth(CLI::App& sub);
 Runner cmd_render(CLI::App& sub);
 Runner cmd_learn(CLI::App& sub);
+Runner cmd_compact(CLI::App& sub);
 Runner cmd_reconstruct(CLI::App& sub);
 Runner cmd_preview(CLI::App& sub);
 Runner cmd_bake(CLI::App& sub);

@@ -19,8 +19,8 @@ namespace {
 
 const Command kCommands[] = {
     {"info", &cmd_info},   {"clip", &cmd_clip},       {"breath", &cmd_breath},          {"synth", &cmd_synth},
-    {"render", &cmd_render}, {"learn", &cmd_learn},   {"reconstruct", &cmd_reconstruct}, {"bake", &cmd_bake},
-    {"preview", &cmd_preview}, {"demo", &cmd_demo},   {"studio", &cmd_studio},
+    {"render", &cmd_render}, {"learn", &cmd_learn},   {"compact", &cmd_compact},        {"reconstruct", &cmd_reconstruct},
+    {"bake", &cmd_bake},   {"preview", &cmd_preview}, {"demo", &cmd_demo},              {"studio", &cmd_studio},
 };
 
 const char* kFooter =
