@@ -3,7 +3,8 @@
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)
 add_library(pneuma_baker_core STATIC
   io.cpp container_writer.cpp baked_writer.cpp info.cpp synthetic_asset.cpp
-  clip_table.cpp clip_import.cpp clip_fit.cpp clip_writer.cpp clip_anim.cpp
+  clip_table.cpp clip_columns.cpp clip_clock.cpp clip_signal.cpp clip_evidence.cpp clip_gas.cpp clip_import.cpp
+  clip_fit.cpp clip_writer.cpp clip_anim.cpp
   template_mesh.cpp model_file.cpp)
 add_library(pneuma::baker_core ALIAS pneuma_baker_core)
 target_link_libraries(pneuma_baker_core PUBLIC pneuma::runtime PRIVATE nlohmann_json::nlohmann_json)

@@ -1,4 +1,6 @@
-// Delimited numeric text (CSV, TSV, semicolons, blanks) with errors that name the line.
+// Delimited numeric text (CSV, TSV, semicolons, blanks; decimal points or commas) with errors
+// that name the line.
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -42,15 +44,62 @@ std::vector<std::string_view> split(std::string_view line, char delim) {
 
 enum class Num { ok, empty, not_number, not_finite };
 
-Num parse_number(std::string_view cell, double& out) {
+// A number with '.' or, when `decimal` is ',', a decimal comma ("0,25"; "1.5" is still read).
+Num parse_number(std::string_view cell, char decimal, double& out) {
     cell = trim(cell);
     if (cell.empty()) return Num::empty;
     std::string s(cell);
+    if (decimal == ',') {
+        if (s.find(',') != std::string::npos && s.find('.') != std::string::npos) return Num::not_number;  // 1.234,5
+        std::replace(s.begin(), s.end(), ',', '.');
+    }
     char* end = nullptr;
     out = std::strtod(s.c_str(), &end);
     if (end == s.c_str() || *end != '\0') return Num::not_number;
     if (!std::isfinite(out)) return Num::not_finite;
     return Num::ok;
+}
+
+// Reads `lines` (the first data lines) as `delim`-separated numbers with decimal mark `decimal`:
+// the cell count when every line has the same count and every cell is a number, else 0.
+size_t reads_as(const std::vector<std::string_view>& lines, char delim, char decimal) {
+    size_t count = 0;
+    bool ok = true;
+    for (size_t i = 0; i < lines.size() && ok; ++i) {
+        const std::vector<std::string_view> cells = split(lines[i], delim);
+        ok = count == 0 || cells.size() == count;
+        count = cells.size();
+        for (size_t c = 0; c < cells.size() && ok; ++c) {
+            double v;
+            ok = parse_number(cells[c], decimal, v) == Num::ok;
+        }
+    }
+    return ok ? count : 0;
+}
+
+// Delimiter and decimal mark: the first of TAB, ';', ',' and blanks (with '.', then ',') that
+// reads the sample lines consistently; a delimiter absent from them is not tried. Semicolon and
+// TAB come before ',' because files that use them often write decimal commas.
+void choose_format(const std::vector<std::string_view>& sample, char& delim, char& decimal) {
+    auto present = [&](char d) {
+        for (std::string_view l : sample)
+            if (l.find(d) != std::string_view::npos) return true;
+        return false;
+    };
+    for (char d : {'\t', ';', ',', ' '}) {
+        if (d != ' ' && !present(d)) continue;
+        for (char m : {'.', ','}) {
+            if (m == d || (m == ',' && !present(','))) continue;
+            if (reads_as(sample, d, m) > 0) {
+                delim = d, decimal = m;
+                return;
+            }
+        }
+    }
+    // Nothing reads cleanly (a bad cell, a ragged row): keep the old first-line rule so the
+    // error names the line and cell.
+    delim = present('\t') ? '\t' : present(';') ? ';' : present(',') ? ',' : ' ';
+    decimal = (delim != ',' && present(',') && !present('.')) ? ',' : '.';
 }
 
 }  // namespace
@@ -59,7 +108,7 @@ Status parse_table(std::string_view text, const std::string& name, Table& out) {
     out = Table{};
     if (text.size() >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB && (unsigned char)text[2] == 0xBF)
         text.remove_prefix(3);  // UTF-8 byte order mark
-    // Collect the meaningful lines with their numbers.
+    // Collect the meaningful lines with their numbers; '#' lines are kept as comments.
     std::vector<std::pair<uint32_t, std::string_view>> lines;
     uint32_t number = 0;
     size_t at = 0;
@@ -70,23 +119,23 @@ Status parse_table(std::string_view text, const std::string& name, Table& out) {
         if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
         ++number;
         const std::string_view t = trim(line);
-        if (!t.empty() && t.front() != '#') lines.emplace_back(number, line);
+        if (!t.empty() && t.front() == '#') out.comments.emplace_back(t.substr(1));
+        else if (!t.empty()) lines.emplace_back(number, line);
         if (nl == text.size()) break;
         at = nl + 1;
     }
     if (lines.empty()) return Status::error(name + ": the file is empty (no data lines)");
 
-    // Delimiter from the first line: tab, then comma, then semicolon, else blanks.
+    // Delimiter and decimal mark from the first data lines (the first line may be a header).
+    std::vector<std::string_view> sample;
+    for (size_t i = lines.size() > 1 ? 1 : 0; i < lines.size() && sample.size() < 20; ++i) sample.push_back(lines[i].second);
+    choose_format(sample, out.delimiter, out.decimal);
     const std::string_view first = lines.front().second;
-    out.delimiter = first.find('\t') != std::string_view::npos ? '\t'
-                    : first.find(',') != std::string_view::npos ? ','
-                    : first.find(';') != std::string_view::npos ? ';'
-                                                                : ' ';
     std::vector<std::string_view> cells = split(first, out.delimiter);
     bool header = false;
     for (std::string_view c : cells) {
         double v;
-        if (parse_number(c, v) == Num::not_number) header = true;
+        if (parse_number(c, out.decimal, v) == Num::not_number) header = true;
     }
     size_t row0 = 0;
     if (header) {
@@ -110,7 +159,7 @@ Status parse_table(std::string_view text, const std::string& name, Table& out) {
             return Status::error(where + "expected " + std::to_string(ncols) + " cells, found " + std::to_string(cells.size()));
         for (size_t c = 0; c < ncols; ++c) {
             double v = 0;
-            switch (parse_number(cells[c], v)) {
+            switch (parse_number(cells[c], out.decimal, v)) {
                 case Num::ok: break;
                 case Num::empty: return Status::error(where + column_label(c) + " is empty");
                 case Num::not_number:

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "pneuma/baker/clip.hpp"
@@ -42,6 +43,64 @@ Status check_curve(const CurveFit& c, const char* what, float duration) {
         return Status::error(w + "knot_spacing_s " + std::to_string(h) + " x " + std::to_string((int)segs) +
                              " segments does not cover the duration " + std::to_string(duration) + " s");
     return {};
+}
+
+// The metadata of an imported clip: what was detected and estimated (docs/format.md, "META
+// (clips)"). Numbers to 6 significant digits, clock times to 10, so the JSON stays small.
+std::string imported_metadata(const ImportedRecording& rec, const std::string& source_name, const ClipFitOptions& options,
+                              bool has_share) {
+    auto g = [](double x, int digits = 6) {
+        char b[32];
+        std::snprintf(b, sizeof(b), "%.*g", digits, x);
+        return std::strtod(b, nullptr);
+    };
+    nlohmann::json m;
+    m["generator"] = "pneuma-bake clip";
+    m["source"] = source_name;
+    m["signal"] = rec.kind;
+    m["signal_how"] = rec.kind_how;
+    if (rec.kind_how == "detected from the signal")
+        m["signal_evidence"] = {{"sign_change_per_breath", g(rec.kind_evidence[0])},
+                                {"area_balance", g(rec.kind_evidence[1])},
+                                {"plateaus_mid_range", g(rec.kind_evidence[2])}};
+    m["columns"] = rec.columns;
+    m["units"] = {{"input", rec.unit}, {"how", rec.unit_how}, {"volume", "L"}, {"time", "s"}};
+    m["inspiration"] = {{"sign", rec.inspiration}, {"decided_by", rec.inspiration_decided_by}, {"confidence", g(rec.inspiration_confidence, 3)}};
+    if (rec.inspiration_decided_by != "per belt")
+        m["inspiration"]["votes"] = {{"ie", g(rec.inspiration_votes[0], 3)},
+                                     {"pause", g(rec.inspiration_votes[1], 3)},
+                                     {"shape", g(rec.inspiration_votes[2], 3)}};
+    m["sample_rate_hz"] = g(rec.rate_hz, 10);
+    m["clock"] = rec.clock;
+    m["source_start_s"] = g(rec.source_start_s, 12);
+    m["lowpass_hz"] = g(rec.lowpass_hz);
+    if (!rec.gas_mode.empty()) {  // spirometers
+        m["zero_offset_l_per_s"] = g(rec.zero_offset);
+        m["zero_offset"] = {{"start_l_per_s", g(rec.zero_offset)},
+                            {"end_l_per_s", g(rec.zero_offset_end)},
+                            {"pauses", rec.offset_pauses},
+                            {"source", rec.offset_source}};
+        m["gas"] = {{"mode", rec.gas_mode},
+                    {"source", rec.gas_source},
+                    {"inspired_factor", g(rec.gas_inspired)},
+                    {"expired_factor", g(rec.gas_expired)},
+                    {"balance_expired_per_inspired", g(rec.gas_balance)}};
+        m["btps_factor"] = g(rec.gas_inspired);
+    }
+    m["drift"] = {{"method", rec.drift},
+                  {"gas_factor", g(rec.gas_expired / rec.gas_inspired)},
+                  {"before_per_min", g(rec.drift_before_l_per_min)},
+                  {"residual_l_per_min", g(rec.residual_drift_l_per_min)}};
+    m["breaths"] = rec.breaths.size();
+    m["breath_rate_bpm"] = g(rec.breath_rate_bpm);
+    m["tidal_volume_l"] = g(rec.tidal_volume_l);
+    m["rest_level_l"] = g(rec.rest_level_l);
+    m["v_zero"] = "end_expiratory";
+    m["trim_s"] = {g(rec.trim_start_s, 10), g(rec.trim_end_s, 10)};
+    m["loop_mismatch_l"] = g(rec.loop_mismatch_l);
+    m["tolerance_l"] = options.tolerance_l;
+    if (has_share) m["share_tolerance"] = options.share_tolerance;
+    return m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace
@@ -123,28 +182,7 @@ Status build_clip(const ImportedRecording& rec, const std::string& source_name, 
     for (const pn_clip_event& e : rec.events)
         if (e.time_s < i.duration_s) out.events.push_back(e);
 
-    nlohmann::json m;
-    m["generator"] = "pneuma-bake clip";
-    m["source"] = source_name;
-    m["signal"] = rec.kind;
-    m["columns"] = rec.columns;
-    m["units"] = {{"input", rec.unit}, {"how", rec.unit_how}, {"volume", "L"}, {"time", "s"}};
-    m["inspiration"] = {{"sign", rec.inspiration}, {"how", rec.inspiration_how}};
-    m["sample_rate_hz"] = rec.rate_hz;
-    m["lowpass_hz"] = rec.lowpass_hz;
-    m["zero_offset_l_per_s"] = rec.zero_offset;
-    m["drift"] = {{"method", rec.drift}, {"gas_factor", rec.gas_factor}, {"residual_l_per_min", rec.residual_drift_l_per_min}};
-    m["btps_factor"] = rec.btps;
-    m["breaths"] = rec.breaths.size();
-    m["breath_rate_bpm"] = rec.breath_rate_bpm;
-    m["tidal_volume_l"] = rec.tidal_volume_l;
-    m["rest_level_l"] = rec.rest_level_l;
-    m["v_zero"] = "end_expiratory";
-    m["trim_s"] = {rec.trim_start_s, rec.trim_end_s};
-    m["loop_mismatch_l"] = rec.loop_mismatch_l;
-    m["tolerance_l"] = options.tolerance_l;
-    if (out.has_share) m["share_tolerance"] = options.share_tolerance;
-    out.metadata_json = m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    out.metadata_json = imported_metadata(rec, source_name, options, out.has_share);
     return {};
 }
 
@@ -246,17 +284,29 @@ Status bake_breath(const BreathBakeOptions& o, RawClip& out) {
     return {};
 }
 
-Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, double rate_hz, std::string& csv) {
+bool clip_source_start(const pn_clip& clip, double& start_s) {
+    if (!clip.meta) return false;
+    const nlohmann::json m = nlohmann::json::parse(clip.meta, clip.meta + clip.meta_size, nullptr, false);
+    if (m.is_discarded() || !m.is_object() || !m.contains("source_start_s") || !m["source_start_s"].is_number()) return false;
+    start_s = m["source_start_s"].get<double>();
+    return std::isfinite(start_s);
+}
+
+Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, double rate_hz, std::string& csv, bool source_time) {
     if (!(rate_hz > 0 && rate_hz <= 100000)) return Status::error("--rate must be in (0, 100000] Hz");
     AlignedBytes b(bytes.data(), bytes.size());
     pn_clip clip;
     if (const pn_result r = pn_clip_load(b.data(), b.size(), &clip); r != PN_OK)
         return Status::error(name + ": invalid breath clip (.pnc): " + pn_result_message(r));
+    double start = 0;
+    if (source_time && !clip_source_start(clip, start))
+        return Status::error(name + ": the clip stores no source clock (source_start_s): it is procedural or was imported "
+                                    "before the source clock was kept; import the recording again");
     const double d = clip.info->duration_s;
     const size_t n = (size_t)std::floor(d * rate_hz + 1e-9) + 1;
     csv.clear();
-    csv.reserve(n * 32 + 64);
-    csv += "time_s,volume_l,chest_share\n";
+    csv.reserve(n * 40 + 64);
+    csv += source_time ? "source_time_s,volume_l,chest_share\n" : "time_s,volume_l,chest_share\n";
     pn_clip_cursor cur;
     pn_clip_cursor_reset(&cur);
     char line[96];
@@ -264,7 +314,7 @@ Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, doub
         const double t = std::min(d, (double)k / rate_hz);
         float v, s;
         pn_clip_sample(&clip, (float)t, 0, &cur, &v, &s);
-        std::snprintf(line, sizeof(line), "%.5f,%.6f,%.5f\n", t, v, s);
+        std::snprintf(line, sizeof(line), "%.5f,%.6f,%.5f\n", t + start, v, s);
         csv += line;
     }
     return {};
@@ -282,6 +332,8 @@ std::string describe_clip_json(const pn_clip& c) {
     j["breath_rate_bpm"] = i.breath_rate_bpm;
     j["tidal_volume_l"] = i.tidal_volume_l;
     j["default_share"] = i.default_share;
+    double start = 0;
+    if (clip_source_start(c, start)) j["source_start_s"] = start;  // the clip's t = 0 on the recording's clock
     // Raw reference: float samples at 100 Hz over the clip, per curve.
     const double raw = (std::floor((double)i.duration_s * 100.0 + 1e-9) + 1.0) * 4.0;
     auto curve = [&](const pn_curve_header& h, float tol, float err) {

@@ -1,7 +1,10 @@
 // Shared helpers for the clip tests: clips built in memory and kept in aligned storage.
 #pragma once
 
+#include <doctest/doctest.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <sys/stat.h>
 #include <vector>
@@ -42,6 +45,20 @@ inline std::string shared_data(const std::string& rel) {
     const std::string p = std::string(PNEUMA_SHARED_DATA) + "/" + rel;
     struct stat st {};
     return ::stat(p.c_str(), &st) == 0 ? p : std::string();
+}
+
+// The same, for a test that needs the file: when it is absent the test says it skipped, except
+// under CI=true, where a skipped real-data test is a failure (CI must run them).
+inline std::string require_shared_data(const std::string& rel) {
+    const std::string p = shared_data(rel);
+    if (p.empty()) {
+        const char* ci = std::getenv("CI");
+        if (ci && std::string(ci) == "true")
+            FAIL_CHECK("../shared/data/" << rel << " is absent and CI=true: real-data tests must run in CI");
+        else
+            MESSAGE("skipped: ../shared/data/" << rel << " is absent");
+    }
+    return p;
 }
 
 }  // namespace pneuma_test

@@ -116,7 +116,7 @@ TEST_CASE("bad input fails with a message naming the line") {
         {"time,flow\n0,0.1\n1,0.2\n2,0.1\n", "absurd sample rate 1 Hz"},
         {"time,flow\n0,0.1\n0.00001,0.2\n0.00002,0.1\n", "absurd sample rate 100000 Hz"},
         {"time,flow\n0,0.1\n0.01,0.2\n0.02,0.1\n", "too short"},
-        {"1.0\n2.0\n3.0\n", "pass --signal flow|volume|belt"},
+        {"1.0\n2.0\n3.0\n", "no time column: give the sample rate with --rate HZ"},
         {"flow\n1.0\n2.0\n3.0\n", "no time column: give the sample rate with --rate HZ"},
         {"a,b,c\n1,2,3\n4,5,6\n", "cannot tell which column"},
     };
@@ -227,15 +227,15 @@ TEST_CASE("drift of 1 L/min is corrected to under 0.02 L over 2 minutes, by both
     REQUIRE(import(csv({t, meas}, "time,flow (L/s)"), rec2, o));
     const double r2 = residual(rec2);
     MESSAGE("drift: baseline method " << before << " L -> " << r1 << " L; gas factor " << drift_l / 2.0
-                                      << " L/min -> " << r2 << " L (factor " << rec2.gas_factor << ", offset "
+                                      << " L/min -> " << r2 << " L (factor " << rec2.gas_expired / rec2.gas_inspired << ", offset "
                                       << rec2.zero_offset << " L/s)");
     CHECK(before > 1.9);
     CHECK(std::fabs(drift_l / 2.0 + 1.0) < 0.05);  // ~-1 L/min before correction
     CHECK(r1 < 0.02);
     CHECK(r2 < 0.02);
-    CHECK(rec2.gas_factor == doctest::Approx(1 / 1.1).epsilon(0.01));
+    CHECK(rec2.gas_expired / rec2.gas_inspired == doctest::Approx(1 / 1.1).epsilon(0.01));
     CHECK(std::fabs(rec2.residual_drift_l_per_min) < 0.01);
-    CHECK(has_line(rec2, "gas factor"));
+    CHECK(has_line(rec2, "fitted to the end-expiratory levels"));
 }
 
 TEST_CASE("breaths, rate and sighs on a synthetic recording; fit within tolerance everywhere") {
@@ -267,17 +267,32 @@ TEST_CASE("breaths, rate and sighs on a synthetic recording; fit within toleranc
     }
 }
 
-TEST_CASE("BTPS factor") {
-    CHECK(pb::btps_factor(22.0, 760.0) == doctest::Approx(1.09).epsilon(0.01));
-    CHECK(pb::btps_factor(37.0, 760.0) == doctest::Approx(1.0).epsilon(0.002));  // body conditions
+TEST_CASE("BTPS factor: the published table, humidity, and a stated factor applied to inspired flow only") {
+    // ATPS -> BTPS at 760 mmHg (saturated), as tabulated for spirometry (e.g. ATS/ERS 2005,
+    // Miller et al., Eur Respir J 26:319, table of BTPS correction factors).
+    const double table[][2] = {{20, 1.102}, {22, 1.091}, {24, 1.080}, {26, 1.068}, {28, 1.057}, {30, 1.045}, {37, 1.000}};
+    for (const auto& row : table) {
+        CAPTURE(row[0]);
+        CHECK(pb::btps_factor(row[0], 760.0) == doctest::Approx(row[1]).epsilon(0.002));
+    }
+    // Dry and half-saturated room air at 22 C: the ideal-gas ratio by hand, PH2O(22 C) = 19.8 mmHg.
+    CHECK(pb::btps_factor(22.0, 760.0, 0.0) == doctest::Approx(310.15 / 295.15 * 760.0 / 713.0).epsilon(1e-4));
+    CHECK(pb::btps_factor(22.0, 760.0, 0.5) == doctest::Approx(310.15 / 295.15 * (760.0 - 9.9) / 713.0).epsilon(1e-3));
+    // A flow whose inspired gas reads 1.09 short (room air, not yet warmed and humidified):
+    // --btps 1.09 restores the inspired volume; expired flow is taken as measured.
     Synth sy;
     const auto v = synth_series(sy);
+    auto q = flow_of(v, sy.fs);
+    for (double& x : q) x = x > 0 ? x / 1.09 : x;
     pb::ImportedRecording rec;
     pb::ClipImportOptions o;
-    o.btps_factor = (float)pb::btps_factor(22.0, 760.0);
-    REQUIRE(import(csv({times(v.size(), sy.fs), v}, "time,volume (L)"), rec, o));
-    CHECK(rec.tidal_volume_l == doctest::Approx(0.5 * o.btps_factor).epsilon(0.01));
-    CHECK(has_line(rec, "BTPS factor: 1.09"));
+    o.gas = pb::ClipImportOptions::Gas::factor;
+    o.inspired_gas_factor = 1.09f;
+    REQUIRE(import(csv({times(v.size(), sy.fs), q}, "time,flow (L/s)"), rec, o));
+    CHECK(rec.gas_inspired == doctest::Approx(1.09));
+    CHECK(rec.gas_expired == 1.0);
+    CHECK(rec.tidal_volume_l == doctest::Approx(0.5).epsilon(0.01));
+    CHECK(has_line(rec, "gas: inspired x 1.0900, expired x 1.0000 (factor: given"));
 }
 
 TEST_CASE("one belt is scaled to a tidal volume; two belts also give the chest share") {

@@ -78,7 +78,7 @@ TEST_CASE("pneuma-bake clip imports a recording and round-trips through --sample
     Run r = run("clip " + csv + " --out " + pnc);
     REQUIRE(r.code == 0);
     CHECK(r.out.find("units: L/min (from the header)") != std::string::npos);
-    CHECK(r.out.find("inspiration: negative (detected") != std::string::npos);
+    CHECK(r.out.find("inspiration: negative (confidence") != std::string::npos);
     CHECK(r.out.find("rate 12.00 /min") != std::string::npos);
     CHECK(r.out.find("smaller than raw 100 Hz float") != std::string::npos);
     r = run("info " + pnc);

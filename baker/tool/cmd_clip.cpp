@@ -14,25 +14,30 @@ namespace {
 
 const char* kUsage =
     "usage: pneuma-bake clip RECORDING.csv --out BREATH.pnc [options]\n"
-    "       pneuma-bake clip --sample BREATH.pnc [--rate HZ] [--out FILE.csv]\n"
+    "       pneuma-bake clip --sample BREATH.pnc [--rate HZ] [--source-time] [--out FILE.csv]\n"
     "options:\n"
-    "  --signal flow|volume|belt   what the signal column holds (default: from the header)\n"
+    "  --signal flow|volume|belt   what the signal column holds (default: from the header, else from the signal)\n"
     "  --units L/s|L/min|mL/s|L|mL signal units (default: from the header, else detected)\n"
     "  --time COL|none             time column by name or 1-based index (default: detected)\n"
     "  --time-unit s|ms            unit of the time column (default s; ms when the header says so)\n"
     "  --column COL                signal column (flow, volume or rib-cage belt)\n"
     "  --abdomen COL               second belt (abdomen): also gives the chest share s(t)\n"
     "  --rate HZ                   sample rate, instead of a time column\n"
-    "  --inspiration auto|positive|negative\n"
+    "  --inspiration auto|positive|negative  (auto: the header's words, else the breathing's I:E, pauses and shape)\n"
     "  --lowpass HZ                zero-phase low-pass cutoff (default 12 Hz, belts 2 Hz)\n"
-    "  --drift auto|baseline|gas|none  drift correction (auto: gas for flow, baseline otherwise)\n"
-    "  --btps FACTOR|auto          BTPS factor (auto: from --temperature C, default 22, and --pressure mmHg, default 760)\n"
+    "  --drift auto|line|slow|baseline|gas|none  residual drift (auto: line for spirometers, slow for belts)\n"
+    "  --btps auto|ambient|device|FACTOR  gas to BTPS (auto: the header, else the recording's balance picks ambient\n"
+    "                              or device; ambient: inspired room air warmed to 37 C saturated; device: already\n"
+    "                              BTPS; FACTOR: inspired flow x FACTOR)\n"
+    "  --temperature C --humidity PCT --pressure MMHG  room air (defaults 22 C, 50 %, 760 mmHg)\n"
+    "  --expired-temperature C     expired gas at the sensor, saturated (default 37)\n"
     "  --tidal-volume L            belts: median tidal volume to scale to (default 0.5)\n"
     "  --belt-ratio R              two belts: rib cage : abdomen weight (default 2)\n"
     "  --tolerance L               volume curve fit tolerance in litres (default 0.01)\n"
     "  --share-tolerance X         share curve fit tolerance (default 0.01)\n"
     "  --hysteresis F --min-phase S --sigh-factor X   breath detection\n"
-    "  --no-trim                   keep partial breaths at both ends (the clip then does not loop seamlessly)";
+    "  --no-trim                   keep partial breaths at both ends (the clip then does not loop seamlessly)\n"
+    "  --source-time               with --sample: times on the recording's own clock (source_time_s)";
 
 int sample(const std::map<std::string, std::string>& o, const std::string& in) {
     double rate = 100;
@@ -40,7 +45,7 @@ int sample(const std::map<std::string, std::string>& o, const std::string& in) {
     baker::AlignedBytes bytes;
     if (baker::Status s = baker::read_file(in, bytes); !s) return fail(s.message());
     std::string csv;
-    if (baker::Status s = baker::clip_to_csv(bytes.span(), in, rate, csv); !s) return fail(s.message());
+    if (baker::Status s = baker::clip_to_csv(bytes.span(), in, rate, csv, o.count("source-time") != 0); !s) return fail(s.message());
     if (auto it = o.find("out"); it != o.end()) {
         if (baker::Status s = baker::write_file_atomic(it->second, csv); !s) return fail(s.message());
         return 0;
@@ -56,7 +61,7 @@ int cmd_clip(const Args& args) {
     std::string input, sample_in;
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string& a = args[i];
-        if (a == "--no-trim" || a == "--quiet") {
+        if (a == "--no-trim" || a == "--quiet" || a == "--source-time") {
             o[a.substr(2)] = "1";
         } else if (a.rfind("--", 0) == 0) {
             if (i + 1 >= args.size()) return fail("clip: option " + a + " needs a value\n" + kUsage);
@@ -74,7 +79,8 @@ int cmd_clip(const Args& args) {
     if (input.empty() || !o.count("out")) return fail(std::string("clip: need an input file and --out\n") + kUsage);
 
     static const char* const known[] = {"out", "signal", "units", "time", "time-unit", "column", "abdomen", "rate",
-                                        "inspiration", "lowpass", "drift", "btps", "temperature", "pressure",
+                                        "inspiration", "lowpass", "drift", "btps", "temperature", "pressure", "humidity",
+                                        "expired-temperature",
                                         "tidal-volume", "belt-ratio", "tolerance", "share-tolerance", "hysteresis",
                                         "min-phase", "sigh-factor", "no-trim", "quiet"};
     for (const auto& [k, v] : o) {
@@ -97,12 +103,12 @@ int cmd_clip(const Args& args) {
         double fallback;
         double* dst;
     };
-    double rate, lowpass, tidal, ratio, hyst, minphase, sighf, temp, press;
+    double rate, lowpass, tidal, ratio, hyst, minphase, sighf, temp, press, humidity, expired;
     const NumOpt nums[] = {{"rate", 0, &rate},          {"lowpass", 0, &lowpass},       {"tidal-volume", 0.5, &tidal},
                            {"belt-ratio", 2, &ratio},   {"tolerance", 0.01, &fit.tolerance_l},
                            {"share-tolerance", 0.01, &fit.share_tolerance}, {"hysteresis", 0.15, &hyst},
                            {"min-phase", 0.2, &minphase}, {"sigh-factor", 2, &sighf}, {"temperature", 22, &temp},
-                           {"pressure", 760, &press}};
+                           {"pressure", 760, &press}, {"humidity", 50, &humidity}, {"expired-temperature", 37, &expired}};
     for (const NumOpt& n : nums)
         if (!num(n.key, n.fallback, *n.dst)) return fail(std::string("clip: --") + n.key + " needs a number");
     (void)x;
@@ -114,6 +120,10 @@ int cmd_clip(const Args& args) {
     opt.min_phase_s = (float)minphase;
     opt.sigh_factor = (float)sighf;
     opt.trim_to_breaths = !o.count("no-trim");
+    opt.room_temperature_c = (float)temp;
+    opt.room_humidity = (float)(humidity / 100.0);
+    opt.pressure_mmhg = (float)press;
+    opt.expired_temperature_c = (float)expired;
     if (auto it = o.find("time"); it != o.end()) opt.time_column = it->second;
     if (auto it = o.find("column"); it != o.end()) opt.signal_column = it->second;
     if (auto it = o.find("abdomen"); it != o.end()) opt.abdomen_column = it->second;
@@ -144,19 +154,24 @@ int cmd_clip(const Args& args) {
     }
     if (auto it = o.find("drift"); it != o.end()) {
         const std::map<std::string, baker::DriftMethod> m = {{"auto", baker::DriftMethod::automatic},
+                                                             {"line", baker::DriftMethod::line},
+                                                             {"slow", baker::DriftMethod::slow},
                                                              {"baseline", baker::DriftMethod::baseline},
                                                              {"gas", baker::DriftMethod::gas_factor},
                                                              {"none", baker::DriftMethod::none}};
-        if (!m.count(it->second)) return fail("clip: --drift must be auto, baseline, gas or none");
+        if (!m.count(it->second)) return fail("clip: --drift must be auto, line, slow, baseline, gas or none");
         opt.drift = m.at(it->second);
     }
     if (auto it = o.find("btps"); it != o.end()) {
-        if (it->second == "auto") {
-            opt.btps_factor = (float)baker::btps_factor(temp, press);
+        using Gas = baker::ClipImportOptions::Gas;
+        const std::map<std::string, Gas> m = {{"auto", Gas::automatic}, {"ambient", Gas::ambient}, {"device", Gas::btps}};
+        if (m.count(it->second)) {
+            opt.gas = m.at(it->second);
         } else {
             double f;
-            if (!num("btps", 1, f)) return fail("clip: --btps needs a factor or 'auto'");
-            opt.btps_factor = (float)f;
+            if (!num("btps", 1, f)) return fail("clip: --btps needs auto, ambient, device or a factor");
+            opt.gas = Gas::factor;
+            opt.inspired_gas_factor = (float)f;
         }
     }
 

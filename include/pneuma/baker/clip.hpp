@@ -21,20 +21,29 @@ struct Table {
     std::vector<std::string> names;          // header cells (empty when the file has no header)
     std::vector<std::vector<double>> columns; // columns[c][row]
     std::vector<uint32_t> lines;             // 1-based source line of each row
+    std::vector<std::string> comments;       // text of the '#' lines (device notes: units, sign, BTPS)
     char delimiter = ',';                    // ',', '\t', ';' or ' ' (runs of blanks)
+    char decimal = '.';                      // '.' or ',' (decimal commas: with ';', TAB or blanks between cells)
     size_t rows() const { return lines.size(); }
 };
 
-// Parses `text`. Lines starting with '#' and blank lines are skipped; the first line is a header
-// when any cell is not a number. Errors name `name`, the line and the column: an empty file,
-// a ragged row, an empty or non-numeric cell, NaN or infinity.
+// Parses `text`. Lines starting with '#' are kept as comments, blank lines skipped. The
+// delimiter and the decimal mark are the first of TAB, ';', ',' and blanks (with '.' or ',')
+// that reads every one of the first data lines as the same number of numeric cells; the first
+// line is a header when any cell is not a number. Errors name `name`, the line and the column:
+// an empty file, a ragged row, an empty or non-numeric cell, NaN or infinity.
 Status parse_table(std::string_view text, const std::string& name, Table& out);
 
 // ---- Import --------------------------------------------------------------------------
 
 enum class SignalKind { automatic, flow, volume, belt };
 enum class SignalUnit { automatic, litres_per_second, litres_per_minute, millilitres_per_second, litres, millilitres, arbitrary };
-enum class DriftMethod { automatic, none, baseline, gas_factor };
+// Residual drift after the zero offset and the gas factors: automatic = line (flow, volume)
+// or slow (belts); line = a straight line through the end-expiratory levels; slow = the
+// end-expiratory levels low-passed at 1/120 Hz; baseline = piecewise linear through every
+// end-expiratory level (erases real shifts of the level); gas_factor = the expired/inspired
+// ratio fitted to the recording instead of taken from physics, then a line; none.
+enum class DriftMethod { automatic, none, baseline, gas_factor, line, slow };
 
 struct ClipImportOptions {
     // Columns by header name (case-insensitive) or 1-based index; empty = detect. time_column
@@ -46,10 +55,23 @@ struct ClipImportOptions {
     float time_scale = 0.f;      // seconds per time-column unit; 0 = 1 (0.001 when the header says ms)
     SignalKind kind = SignalKind::automatic;
     SignalUnit unit = SignalUnit::automatic;
-    int inspiration_sign = 0;    // +1 inspiration positive, -1 negative, 0 detect
+    int inspiration_sign = 0;    // +1 inspiration positive, -1 negative, 0 = header words, else physiology
     float lowpass_hz = 0.f;      // zero-phase low-pass cutoff; 0 = 12 Hz (spirometer) or 2 Hz (belts)
-    DriftMethod drift = DriftMethod::automatic;  // automatic: gas factor for flow, baseline otherwise
-    float btps_factor = 1.f;     // multiplies spirometer volumes (see btps_factor())
+    DriftMethod drift = DriftMethod::automatic;
+    // Spirometer gas: measured flow to BTPS (body: 37 C, saturated, ambient pressure).
+    //   automatic: the header's word (BTPS / ATPS / "BTPS factor X"), else the recording's own
+    //              expired/inspired balance picks between ambient and btps;
+    //   ambient:   inspired gas at room conditions, x btps_factor(room); expired gas at
+    //              expired_temperature_c, saturated (x btps_factor(that), 1 at 37 C);
+    //   btps:      the device already reports BTPS (factor 1 both ways);
+    //   factor:    inspired flow x inspired_gas_factor, expired x 1.
+    enum class Gas { automatic, ambient, btps, factor };
+    Gas gas = Gas::automatic;
+    float inspired_gas_factor = 0.f;  // Gas::factor; 0.5..1.5
+    float room_temperature_c = 22.f;  // ambient air the actor breathes in, deg C
+    float room_humidity = 0.5f;       // its relative humidity, 0..1
+    float pressure_mmhg = 760.f;      // barometric pressure
+    float expired_temperature_c = 37.f;  // expired gas at the flow sensor, saturated
     float belt_tidal_volume_l = 0.5f;  // belts: the mean tidal volume the signal is scaled to
     float belt_ratio = 2.f;      // two belts: rib cage : abdomen weight after normalising each belt
     float hysteresis = 0.15f;    // breath detection thresholds, fraction of the robust peak flow
@@ -76,9 +98,29 @@ struct ImportedRecording {
     std::vector<pn_clip_event> events;
     double breath_rate_bpm = 0, tidal_volume_l = 0, rest_level_l = 0;
     // What was detected or used, for the printed report and the metadata.
-    std::string kind, unit, unit_how, inspiration, inspiration_how, drift, columns;
-    double lowpass_hz = 0, zero_offset = 0, gas_factor = 1, btps = 1, residual_drift_l_per_min = 0;
+    // kind_how: "given", "from the header", "two belt columns" or "detected from the signal" (then
+    // kind_evidence: sign changes per breath window, area balance about zero, plateaus mid-range);
+    // clock: "given rate", "time column", "time column quantised by its printing", "time column, uneven".
+    std::string kind, kind_how, unit, unit_how, columns, clock, drift;
+    double kind_evidence[3] = {0, 0, 0};
+    // inspiration: "positive" / "negative"; decided_by: "option", "header", "none" or the
+    // physiological evidence that agreed ("I:E", "pause at the volume minimum", "flow shape");
+    // votes: each one's -1..1 as recorded (+ = the rising side is inspiration); how: the report's words.
+    std::string inspiration, inspiration_how, inspiration_decided_by;
+    double inspiration_confidence = 0;  // 0..1 (1 when given or from the header)
+    double inspiration_votes[3] = {0, 0, 0};
+    double lowpass_hz = 0, residual_drift_l_per_min = 0, drift_before_l_per_min = 0;
+    // Zero-flow offset, L/s, at the clip's source span start and end (a drifting zero), from
+    // `offset_pauses` end-expiratory pauses; how it was found.
+    double zero_offset = 0, zero_offset_end = 0;
+    size_t offset_pauses = 0;
+    std::string offset_source, offset_how;  // source: "end-expiratory pauses" or "device zero"
+    // Gas factors: measured inspired / expired flow x these = BTPS; the recording's own
+    // expired/inspired balance per breath (median) after the offset; how the factors were chosen.
+    double gas_inspired = 1, gas_expired = 1, gas_balance = 0;
+    std::string gas_mode, gas_source, gas_how;  // mode: ambient, btps, factor, fitted; source: given, header, balance
     double loop_mismatch_l = 0, trim_start_s = 0, trim_end_s = 0;
+    double source_start_s = 0;  // source time (the file's clock, seconds) of the clip's first sample
     bool trimmed = false;
     std::vector<std::string> report;  // human-readable lines: units, sign, rate, drift, ...
 };
@@ -89,9 +131,14 @@ struct ImportedRecording {
 Status import_recording(std::string_view text, const std::string& name, const ClipImportOptions& options,
                         ImportedRecording& out);
 
-// BTPS factor from ambient temperature (deg C) and barometric pressure (mmHg):
-// (310 / (273 + T)) * (Pb - PH2O(T)) / (Pb - 47), PH2O saturated (Magnus formula).
-double btps_factor(double temperature_c, double pressure_mmhg);
+// BTPS factor of gas at temperature T (deg C), relative humidity RH (0..1) and barometric
+// pressure Pb (mmHg): the volume it takes in the lungs (37 C, saturated, PH2O 47 mmHg) per unit
+// measured volume, from the ideal gas law for its dry part:
+//   F = (310.15 / (273.15 + T)) * (Pb - RH * PH2O(T)) / (Pb - 47)
+// with PH2O(T) the saturated vapour pressure (Magnus formula, Alduchov & Eskridge 1996:
+// 6.1094 exp(17.625 T / (T + 243.04)) hPa). RH = 1 is ATPS; 22 C, 760 mmHg: 1.091 saturated,
+// 1.105 at 50 %.
+double btps_factor(double temperature_c, double pressure_mmhg, double relative_humidity = 1.0);
 
 // ---- Curves --------------------------------------------------------------------------
 
@@ -149,7 +196,14 @@ Status bake_breath(const BreathBakeOptions& options, RawClip& out);
 
 // Samples a .pnc at `rate_hz` from 0 to its duration and writes CSV lines
 // "time_s,volume_l,chest_share" (volume in the file's convention, see pn_clip_info.v_zero).
-Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, double rate_hz, std::string& csv);
+// With `source_time` the first column is "source_time_s": the clip's time plus its metadata's
+// source_start_s, the recording's own clock (fails for a clip without one).
+Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, double rate_hz, std::string& csv,
+                   bool source_time = false);
+
+// The metadata's source_start_s of an imported clip: where its t = 0 lies on the recording's
+// clock, seconds. False for a clip without one (procedural, or written before it was stored).
+bool clip_source_start(const pn_clip& clip, double& start_s);
 
 // Describes a loaded clip as JSON (pneuma-bake info): curve sizes, compression against raw
 // 100 Hz float samples, detected rate, tidal volume and events.
