@@ -118,16 +118,16 @@ Status resolve_clock(const Table& t, int tcol, const ClipImportOptions& opt, con
     for (size_t r = 1; r < n; ++r)
         if (time[r] > time[r - 1]) dts.push_back(time[r] - time[r - 1]);
     const double med = dts.empty() ? 0.0 : median(dts);
+    // Rounding a rising clock never makes it fall, so a fall is real; a repeat is real only
+    // where the printing is fine enough to show the step.
+    size_t first_repeat = 0;
     for (size_t r = 1; r < n; ++r) {
         if (time[r] < time[r - 1])
             return Status::error(at_line(name, t, r) + "time goes backwards (" + fmt("%g", raw[r]) + " after " + fmt("%g", raw[r - 1]) + ")");
         if (time[r] == time[r - 1]) {
-            const bool printing = n >= kMinRowsForQuantised && step[r] >= 0.5 * med;
-            return Status::error(at_line(name, t, r) + "time does not advance (" + fmt("%g", raw[r]) + " repeated)" +
-                                 (printing ? "; the column is printed in steps of " + fmt("%g", step[r] / scale) +
-                                                 " but no uniform clock explains it within half a step (largest difference " +
-                                                 fmt("%.3g", worst) + " s): give the sample rate with --rate HZ"
-                                           : std::string()));
+            if (n < kMinRowsForQuantised || step[r] < 0.5 * med)
+                return Status::error(at_line(name, t, r) + "time does not advance (" + fmt("%g", raw[r]) + " repeated)");
+            if (!first_repeat) first_repeat = r;
         }
     }
     const double rate = 1.0 / med;
@@ -135,10 +135,16 @@ Status resolve_clock(const Table& t, int tcol, const ClipImportOptions& opt, con
         return Status::error(name + ": absurd sample rate " + fmt("%g", rate) + " Hz from the time column (lines " +
                              std::to_string(t.lines[0]) + "-" + std::to_string(t.lines[n - 1]) + "): expected 10 Hz to 10 kHz" +
                              (scale == 1.0 ? "; if the times are milliseconds pass --time-unit ms" : ""));
+    const double gap_med = first_repeat ? (time[n - 1] - time[0]) / (double)(n - 1) : med;  // printing: the mean step
     for (size_t r = 1; r < n; ++r)
-        if (time[r] - time[r - 1] > 5 * med)
+        if (time[r] - time[r - 1] > std::max(5 * gap_med, 1.5 * step[r]))
             return Status::error(at_line(name, t, r) + "gap of " + fmt("%g", time[r] - time[r - 1]) +
-                                 " s in the time column (typical step " + fmt("%g", med) + " s)");
+                                 " s in the time column (typical step " + fmt("%g", gap_med) + " s)");
+    if (first_repeat)
+        return Status::error(at_line(name, t, first_repeat) + "time does not advance (" + fmt("%g", raw[first_repeat]) +
+                             " repeated); the column is printed in steps of " + fmt("%g", step[first_repeat] / scale) +
+                             " but no uniform clock explains it within half a step (largest difference " + fmt("%.3g", worst) +
+                             " s): give the sample rate with --rate HZ");
     out.rate_hz = rate;
     out.start_s = time.front();
     bool uniform = true;

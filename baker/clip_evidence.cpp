@@ -92,18 +92,28 @@ KindEvidence detect_kind(const std::vector<double>& x, double rate) {
     e.volume_plausible_l = range > 0.1 && range < 5.0 && !e.normalised;
     e.volume_plausible_ml = range > 100.0 && range < 5000.0;
 
-    const bool zero_says_flow = e.crossing >= 0.7 && e.balance <= 0.35;
-    // (a flow with a large zero offset still changes sign in most breaths, only unbalanced)
-    const bool zero_says_volume = e.crossing <= 0.3 || (e.balance >= 0.6 && e.crossing < 0.7);
-    const bool pauses_say_flow = e.plateau_fraction >= 0.02 && e.pause_mid >= 0.35;
-    const bool pauses_say_volume = e.plateau_fraction >= 0.02 && e.pause_mid <= 0.12 && one_side >= 0.7;
-    e.how = "it changes sign in " + fmt("%.0f", 100 * e.crossing) + " % of breath-long windows (a flow: nearly all), area balance about zero " +
-            fmt("%.2f", e.balance) + " (a flow: near 0; a volume or belt level: near 1); " + fmt("%.0f", 100 * e.plateau_fraction) +
-            " % of the time on plateaus, " + fmt("%.0f", 100 * e.pause_mid) + " % of them mid-range (a flow's pauses: at zero, mid-range; a volume's: at its minimum)";
-    if ((zero_says_flow && !pauses_say_volume) || (pauses_say_flow && !zero_says_volume)) e.kind = SignalKind::flow;
-    else if ((zero_says_volume && !pauses_say_flow) || (pauses_say_volume && !zero_says_flow))
-        e.kind = (e.volume_plausible_l || e.volume_plausible_ml) ? SignalKind::volume : SignalKind::belt;
-    else e.kind = SignalKind::automatic;  // the evidence is split
+    // Each line of evidence scores -2..2 (+ flow, - volume-like); strong opposite scores of
+    // equal weight, or no evidence at all, are a split.
+    int zero = 0, pauses = 0;
+    if (e.crossing >= 0.9 && e.balance <= 0.15) zero = 2;
+    else if (e.crossing >= 0.7 && e.balance <= 0.35) zero = 1;
+    else if (e.crossing <= 0.3) zero = -2;  // never through zero: a level, not a flow
+    else if (e.balance >= 0.6 && e.crossing < 0.7) zero = -1;
+    // (a flow with a large zero offset still changes sign in most breaths, only unbalanced: 0)
+    if (e.plateau_fraction >= 0.05 && e.pause_mid >= 0.35) pauses = 2;
+    else if (e.plateau_fraction >= 0.02 && e.pause_mid >= 0.35) pauses = 1;
+    else if (e.plateau_fraction >= 0.1 && e.pause_mid <= 0.1 && one_side >= 0.7) pauses = -2;
+    else if (e.plateau_fraction >= 0.02 && e.pause_mid <= 0.12 && one_side >= 0.7) pauses = -1;
+    // (brief turnarounds at both extremes, as in a sinusoid, say nothing: 0)
+    e.how = "it changes sign in " + fmt("%.0f", 100 * e.crossing) + " % of breath-long windows and its area balance about zero is " +
+            fmt("%.2f", e.balance) + " (a flow: nearly all, near 0; a volume or belt level: few, near 1; score " + std::to_string(zero) +
+            "); " + fmt("%.0f", 100 * e.plateau_fraction) + " % of the time on plateaus, " + fmt("%.0f", 100 * e.pause_mid) +
+            " % of them mid-range, " + fmt("%.0f", 100 * one_side) + " % at one extreme (a flow pauses at zero, mid-range; a volume at its minimum; score " +
+            std::to_string(pauses) + ")";
+    const int total = zero + pauses;
+    if ((zero == 0 && pauses == 0) || total == 0) e.kind = SignalKind::automatic;  // split, or nothing to go on
+    else if (total > 0) e.kind = SignalKind::flow;
+    else e.kind = (e.volume_plausible_l || e.volume_plausible_ml) ? SignalKind::volume : SignalKind::belt;
     if (e.kind == SignalKind::volume || e.kind == SignalKind::belt)
         e.how += "; breath range " + fmt("%.3g", range) +
                  (e.normalised ? " in a trace normalised to 0..1 (a belt or impedance trace)"

@@ -9,6 +9,26 @@
 
 #include "clip_internal.hpp"
 
+namespace pneuma::baker {
+namespace {
+
+// Saturated water vapour pressure, mmHg: the Magnus formula (Alduchov & Eskridge 1996),
+// 6.1094 exp(17.625 T / (T + 243.04)) hPa; 47.0 mmHg at 37 C, 19.8 at 22 C.
+double saturated_vapour_mmhg(double temperature_c) {
+    return 0.750062 * 6.1094 * std::exp(17.625 * temperature_c / (temperature_c + 243.04));
+}
+
+}  // namespace
+
+// The dry part of the gas is conserved (ideal gas law); in the lungs it is at 37 C, saturated.
+double btps_factor(double temperature_c, double pressure_mmhg, double relative_humidity) {
+    const double body = saturated_vapour_mmhg(37.0);
+    return (310.15 / (273.15 + temperature_c)) * (pressure_mmhg - relative_humidity * saturated_vapour_mmhg(temperature_c)) /
+           (pressure_mmhg - body);
+}
+
+}  // namespace pneuma::baker
+
 namespace pneuma::baker::clip_detail {
 
 ZeroOffset estimate_zero_offset(const std::vector<double>& q, double rate, const Onsets& on) {

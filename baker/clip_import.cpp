@@ -227,6 +227,7 @@ void choose_units(Work& w, const std::vector<double>& f) {
 // Gas factors (measured -> BTPS) from the option, the header, or physics with the recording's
 // own balance choosing "ambient" or "already BTPS"; `--drift gas` fits the ratio instead.
 Status apply_gas(Work& w, std::vector<double>& f) {
+    using Gas = ClipImportOptions::Gas;
     const ClipImportOptions& opt = w.opt;
     ImportedRecording& o = w.out;
     const double rate = w.clock.rate_hz;
@@ -235,8 +236,10 @@ Status apply_gas(Work& w, std::vector<double>& f) {
     size_t nb = 0;
     gas_balance(f, rate, on, ratio, iqr, nb);
     o.gas_balance = ratio;
+    const bool zero_read = o.offset_source == "end-expiratory pauses";
     const std::string balance = "the recording's expired/inspired volume " + fmt("%.3f", ratio) + " per breath (median of " +
-                                std::to_string(nb) + ", IQR " + fmt("%.3f", iqr) + ", after the zero offset)";
+                                std::to_string(nb) + ", IQR " + fmt("%.3f", iqr) +
+                                (zero_read ? ", after the zero offset)" : "; the zero could not be read, so any offset is in it)");
     if (!(opt.room_humidity >= 0 && opt.room_humidity <= 1) || !(opt.pressure_mmhg > 400 && opt.pressure_mmhg < 1100) ||
         !(opt.room_temperature_c > -20 && opt.room_temperature_c < 50) || !(opt.expired_temperature_c > 20 && opt.expired_temperature_c < 42))
         return Status::error(w.name + ": room conditions out of range: temperature -20..50 C, humidity 0..1, pressure 400..1100 mmHg, "
@@ -246,7 +249,6 @@ Status apply_gas(Work& w, std::vector<double>& f) {
     const std::string physics = fmt("%.3f", amb_i / amb_e) + " of room air at " + fmt("%g", opt.room_temperature_c) + " C, " +
                                 fmt("%g", 100 * opt.room_humidity) + " % RH, " + fmt("%g", opt.pressure_mmhg) +
                                 " mmHg inspired and gas at " + fmt("%g", opt.expired_temperature_c) + " C, saturated, expired";
-    using Gas = ClipImportOptions::Gas;
     Gas mode = opt.gas;
     double factor = opt.inspired_gas_factor;
     std::string said, how;
@@ -267,7 +269,8 @@ Status apply_gas(Work& w, std::vector<double>& f) {
             g = std::clamp(g, 0.75, 1.33);
         }
         o.gas_inspired = 1, o.gas_expired = g, o.gas_mode = "fitted", o.gas_source = "fitted";
-        how = "fitted to the end-expiratory levels (--drift gas); inspired gas taken as measured; " + balance;
+        how = "fitted to the end-expiratory levels (--drift gas); inspired gas taken as measured" +
+              std::string(opt.gas != Gas::automatic ? " (--btps is not used with --drift gas)" : "") + "; " + balance;
     } else {
         o.gas_source = "given";
         if (mode == Gas::automatic && gas_from_words(w.words(w.col.signal), mode, factor, said))
@@ -278,7 +281,10 @@ Status apply_gas(Work& w, std::vector<double>& f) {
             mode = d_btps <= d_amb ? Gas::btps : Gas::ambient;
             how = balance + " is nearer the " + (mode == Gas::btps ? "1.000 of a device that reports BTPS than the " + physics
                                                                    : physics + " than the 1.000 of a device that reports BTPS");
-            if (std::min(d_btps, d_amb) > 0.04)
+            if (!zero_read)
+                o.report.push_back("warning: no end-expiratory pauses to read the zero from: the gas balance cannot tell a zero "
+                                   "offset from a gas factor; pass --btps device|ambient|FACTOR if you know the device");
+            else if (std::min(d_btps, d_amb) > 0.04)
                 o.report.push_back("warning: the expired/inspired balance " + fmt("%.3f", ratio) +
                                    " is far from both (a leak, a zero offset the pauses did not show, or a real change of the "
                                    "end-expiratory level); pass --btps device|ambient|FACTOR if you know the device");
@@ -291,7 +297,10 @@ Status apply_gas(Work& w, std::vector<double>& f) {
             if (!(factor > 0.5 && factor < 1.5)) return Status::error(w.name + ": gas factor " + fmt("%g", factor) + " is outside 0.5..1.5");
             o.gas_inspired = factor, o.gas_expired = 1, o.gas_mode = "factor";
         }
-        if (mode == Gas::ambient) how += "; BTPS = measured x (310.15 / (273.15 + T)) (Pb - RH PH2O(T)) / (Pb - 47)";
+        if (mode == Gas::ambient)
+            how += "; inspired: room air at " + fmt("%g", opt.room_temperature_c) + " C, " + fmt("%g", 100 * opt.room_humidity) +
+                   " % RH, " + fmt("%g", opt.pressure_mmhg) + " mmHg, warmed to 37 C and saturated in the lungs, x (310.15 / (273.15 + T)) "
+                   "(Pb - RH PH2O(T)) / (Pb - PH2O(37 C)); expired: gas at " + fmt("%g", opt.expired_temperature_c) + " C, saturated";
         if (o.gas_mode != "fitted" && how.find("expired/inspired") == std::string::npos) how += "; " + balance;
     }
     o.gas_how = how;
@@ -464,6 +473,13 @@ void stage_breath_stats(Work& w) {
     const double span = (double)(w.on.inhale.back() - w.on.inhale.front()) / rate;
     o.breath_rate_bpm = 60.0 * (double)(w.on.inhale.size() - 1) / span;
     o.tidal_volume_l = med_vt;
+    // What a physiologist would question before using the take.
+    if (o.breath_rate_bpm < 3 || o.breath_rate_bpm > 60)
+        o.report.push_back("warning: a breathing rate of " + fmt("%.1f", o.breath_rate_bpm) +
+                           " /min is outside 3-60 /min: check the time column or --rate, and --hysteresis");
+    if (!w.belt() && (med_vt < 0.1 || med_vt > 4.0))
+        o.report.push_back("warning: a median tidal volume of " + fmt("%.3f", med_vt) +
+                           " L is outside 0.1-4 L: check --units and --signal");
 }
 
 // Two belts: the chest share per breath, interpolated between breath midpoints.
@@ -540,11 +556,7 @@ void stage_trim(Work& w) {
 
 }  // namespace
 
-double btps_factor(double temperature_c, double pressure_mmhg, double relative_humidity) {
-    const double ph2o_hpa = 6.1094 * std::exp(17.625 * temperature_c / (temperature_c + 243.04));  // Magnus
-    const double ph2o = ph2o_hpa * 0.750062;                                                    // mmHg
-    return (310.15 / (273.15 + temperature_c)) * (pressure_mmhg - relative_humidity * ph2o) / (pressure_mmhg - 47.0);
-}
+
 
 Status import_recording(std::string_view text, const std::string& name, const ClipImportOptions& opt, ImportedRecording& out) {
     out = ImportedRecording{};

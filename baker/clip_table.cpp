@@ -60,46 +60,44 @@ Num parse_number(std::string_view cell, char decimal, double& out) {
     return Num::ok;
 }
 
-// Reads `lines` (the first data lines) as `delim`-separated numbers with decimal mark `decimal`:
-// the cell count when every line has the same count and every cell is a number, else 0.
-size_t reads_as(const std::vector<std::string_view>& lines, char delim, char decimal) {
-    size_t count = 0;
-    bool ok = true;
-    for (size_t i = 0; i < lines.size() && ok; ++i) {
+// How many of `lines` (the first data lines) read as `delim`-separated numbers with decimal
+// mark `decimal`, all with the cell count of the first of them.
+size_t lines_read(const std::vector<std::string_view>& lines, char delim, char decimal) {
+    size_t count = 0, good = 0;
+    for (size_t i = 0; i < lines.size(); ++i) {
         const std::vector<std::string_view> cells = split(lines[i], delim);
-        ok = count == 0 || cells.size() == count;
-        count = cells.size();
+        if (i == 0) count = cells.size();
+        bool ok = cells.size() == count;
         for (size_t c = 0; c < cells.size() && ok; ++c) {
             double v;
             ok = parse_number(cells[c], decimal, v) == Num::ok;
         }
+        good += ok;
     }
-    return ok ? count : 0;
+    return count > 0 ? good : 0;
 }
 
-// Delimiter and decimal mark: the first of TAB, ';', ',' and blanks (with '.', then ',') that
-// reads the sample lines consistently; a delimiter absent from them is not tried. Semicolon and
-// TAB come before ',' because files that use them often write decimal commas.
+// Delimiter and decimal mark: of TAB, ';', ',' and blanks (with '.', then ','), the one that
+// reads the most sample lines, the earlier on a tie; a delimiter absent from them is not
+// tried. Semicolon and TAB come before ',' because files that use them often write decimal
+// commas. A bad cell in the sample then fails on its own line, not on the format.
 void choose_format(const std::vector<std::string_view>& sample, char& delim, char& decimal) {
     auto present = [&](char d) {
         for (std::string_view l : sample)
             if (l.find(d) != std::string_view::npos) return true;
         return false;
     };
+    size_t best = 0;
+    delim = present('\t') ? '\t' : present(';') ? ';' : present(',') ? ',' : ' ';
+    decimal = '.';
     for (char d : {'\t', ';', ',', ' '}) {
         if (d != ' ' && !present(d)) continue;
         for (char m : {'.', ','}) {
             if (m == d || (m == ',' && !present(','))) continue;
-            if (reads_as(sample, d, m) > 0) {
-                delim = d, decimal = m;
-                return;
-            }
+            const size_t n = lines_read(sample, d, m);
+            if (n > best) best = n, delim = d, decimal = m;
         }
     }
-    // Nothing reads cleanly (a bad cell, a ragged row): keep the old first-line rule so the
-    // error names the line and cell.
-    delim = present('\t') ? '\t' : present(';') ? ';' : present(',') ? ',' : ' ';
-    decimal = (delim != ',' && present(',') && !present('.')) ? ',' : '.';
 }
 
 }  // namespace

@@ -5,7 +5,7 @@ include(doctest)
 # (pneuma::baker_core), so this binary also cross-builds for AArch64 and runs under qemu.
 add_executable(pneuma_tests
   main.cpp test_container.cpp test_baked.cpp test_simd.cpp test_alloc.cpp test_malformed.cpp test_golden.cpp
-  test_clip_runtime.cpp test_clip_format.cpp test_breath.cpp test_clip_import.cpp test_clip_conventions.cpp test_clip_gltf.cpp)
+  test_clip_runtime.cpp test_clip_format.cpp test_breath.cpp test_clip_import.cpp test_clip_detect.cpp test_clip_conventions.cpp test_clip_gltf.cpp)
 target_link_libraries(pneuma_tests PRIVATE pneuma::runtime pneuma::baker_core doctest::doctest)
 target_compile_definitions(pneuma_tests PRIVATE PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

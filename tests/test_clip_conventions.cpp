@@ -50,7 +50,7 @@ std::vector<Case> cases() {
     add(flow_export("Time [s],Flow [L/min], 100 Hz, inspiration negative", 100, 60, -1, "Time [s],Flow [L/min]"), "negative");
     {
         ExportSpec s = flow_export("no header, TAB, mL/s, 200 Hz, +0.9 L/min offset, expired gas 8 % larger", 200, 1000, 1, "", '\t');
-        s.offset_l_s = 0.9 / 60, s.inspired_factor = 1.08;
+        s.offset_l_s = 0.9 / 60, s.inspired_factor = 1.08, s.noise_l_s = 0.005;
         add(s, "positive");
     }
     {
@@ -72,7 +72,7 @@ std::vector<Case> cases() {
     }
     {
         ExportSpec s = flow_export("L/min, ';' + decimal comma, no header, 250 Hz, zero drifting -0.5 -> +1.5 L/min", 250, 60, 1, "", ';');
-        s.decimal_comma = true, s.offset_l_s = -0.5 / 60, s.offset_end_l_s = 1.5 / 60;
+        s.decimal_comma = true, s.offset_l_s = -0.5 / 60, s.offset_end_l_s = 1.5 / 60, s.noise_l_s = 0.01;
         add(s, "positive");
     }
     add(flow_export("mL/s, TAB, 'flow (mL/s) exp+', 500 Hz", 500, 1000, -1, "time_s\tflow (mL/s) exp+", '\t'), "negative");
@@ -84,7 +84,7 @@ std::vector<Case> cases() {
     // Gas: ambient devices (room air short by the BTPS factor), a stated factor, a BTPS device.
     {
         ExportSpec s = flow_export("ambient device, room 22 C 50 % (defaults), L/s, 100 Hz", 100, 1, 1, "time,flow (L/s)");
-        s.inspired_factor = kRoomAir, s.offset_l_s = 0.01;
+        s.inspired_factor = kRoomAir, s.offset_l_s = 0.01, s.noise_l_s = 0.005;
         add(s, "positive");
     }
     {

@@ -108,12 +108,76 @@ TEST_CASE("pneuma-bake clip imports a recording and round-trips through --sample
     for (const std::string& f : {csv, pnc, back}) std::remove(f.c_str());
 }
 
-TEST_CASE("pneuma-bake clip on the real recording") {
-    const std::string path = pneuma_test::shared_data("respiration/bio_eventrelated_100hz.csv");
-    if (path.empty()) {
-        MESSAGE("skipped: ../shared/data/respiration/bio_eventrelated_100hz.csv is absent");
-        return;
+TEST_CASE("pneuma-bake clip keeps the source clock: --sample --source-time and info show it; gas and sign options") {
+    // 60 s at 50 Hz on a session clock starting at 250 s, semicolons and decimal commas, flow in
+    // L/min with inspiration negative, a zero offset of +1 L/min.
+    const std::string csv = "pneuma_test_src.csv", pnc = "pneuma_test_src.pnc";
+    {
+        std::ofstream o(csv);
+        o << "Zeit (s);Fluss (l/min)\n";
+        for (int k = 0; k <= 3000; ++k) {
+            const double t = k / 50.0, ph = std::fmod(t, 4.0) / 4.0;
+            double q = 0;  // L/s, inspiration positive: half-sine in, decaying out, a pause
+            if (ph < 0.4) q = 0.5 * M_PI / (2 * 1.6) * std::sin(M_PI * ph / 0.4);
+            else if (ph < 0.8) q = -0.5 * 5.0 / 1.6 * std::exp(-5.0 * (ph - 0.4) / 0.4) / (1 - std::exp(-5.0));
+            char line[64];
+            std::snprintf(line, sizeof(line), "%.2f;%.3f\n", 250.0 + t, -60.0 * q + 1.0);
+            std::string l(line);
+            for (char& c : l)
+                if (c == '.') c = ',';
+            o << l;
+        }
     }
+    Run r = run("clip " + csv + " --btps device --out " + pnc);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("decimal commas read (';' between cells)") != std::string::npos);
+    CHECK(r.out.find("inspiration: negative (confidence") != std::string::npos);
+    CHECK(r.out.find("zero offset: +0.016") != std::string::npos);  // 1 L/min
+    CHECK(r.out.find("gas: inspired x 1.0000, expired x 1.0000 (btps: given") != std::string::npos);
+    CHECK(r.out.find("source clock: the clip's t = 0 is 25") != std::string::npos);
+    r = run("info " + pnc);
+    REQUIRE(r.code == 0);
+    const size_t at = r.out.find("\"source_start_s\": ");
+    REQUIRE(at != std::string::npos);
+    const double start = std::atof(r.out.c_str() + at + 18);
+    CHECK(start >= 250.0);
+    CHECK(start < 256.0);  // the first whole breath starts within the first 6 s
+    // --source-time: the same curve, its times on the recording's clock.
+    r = run("clip --sample " + pnc + " --rate 10 --source-time", false);
+    REQUIRE(r.code == 0);
+    std::istringstream in(r.out);
+    std::string line;
+    std::getline(in, line);
+    CHECK(line == "source_time_s,volume_l,chest_share");
+    pneuma::baker::AlignedBytes bytes;
+    REQUIRE(pneuma::baker::read_file(pnc, bytes));
+    pn_clip clip;
+    REQUIRE(pn_clip_load(bytes.data(), bytes.size(), &clip) == PN_OK);
+    double first = -1, worst = 0;
+    while (std::getline(in, line)) {
+        double t, v, sh;
+        REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf", &t, &v, &sh) == 3);
+        if (first < 0) first = t;
+        float fv;
+        pn_clip_sample(&clip, (float)(t - start), 0, nullptr, &fv, nullptr);
+        worst = std::max(worst, std::fabs(fv - v));
+    }
+    CHECK(first == doctest::Approx(start).epsilon(1e-6));
+    CHECK(worst < 2e-5);
+    // Room conditions are options; a bad --btps word is refused.
+    r = run("clip " + csv + " --btps ambient --temperature 30 --humidity 40 --pressure 740 --out " + pnc);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("gas: inspired x 1.07") != std::string::npos);  // btps_factor(30, 740, 0.4)
+    CHECK(r.out.find("room air at 30 C, 40 % RH, 740 mmHg") != std::string::npos);
+    CHECK(run("clip " + csv + " --btps warm --out " + pnc).out.find("--btps needs auto, ambient, device or a factor") !=
+          std::string::npos);
+    CHECK(run("clip " + csv + " --inspiration positive --out " + pnc).out.find("inspiration: positive (given") != std::string::npos);
+    for (const std::string& f : {csv, pnc}) std::remove(f.c_str());
+}
+
+TEST_CASE("pneuma-bake clip on the real recording") {
+    const std::string path = pneuma_test::require_shared_data("respiration/bio_eventrelated_100hz.csv");
+    if (path.empty()) return;
     const std::string pnc = "pneuma_test_real.pnc";
     Run r = run("clip " + path + " --rate 100 --tolerance 0.01 --out " + pnc);
     REQUIRE(r.code == 0);

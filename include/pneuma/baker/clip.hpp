@@ -134,10 +134,10 @@ Status import_recording(std::string_view text, const std::string& name, const Cl
 // BTPS factor of gas at temperature T (deg C), relative humidity RH (0..1) and barometric
 // pressure Pb (mmHg): the volume it takes in the lungs (37 C, saturated, PH2O 47 mmHg) per unit
 // measured volume, from the ideal gas law for its dry part:
-//   F = (310.15 / (273.15 + T)) * (Pb - RH * PH2O(T)) / (Pb - 47)
+//   F = (310.15 / (273.15 + T)) * (Pb - RH * PH2O(T)) / (Pb - PH2O(37 C))
 // with PH2O(T) the saturated vapour pressure (Magnus formula, Alduchov & Eskridge 1996:
-// 6.1094 exp(17.625 T / (T + 243.04)) hPa). RH = 1 is ATPS; 22 C, 760 mmHg: 1.091 saturated,
-// 1.105 at 50 %.
+// 6.1094 exp(17.625 T / (T + 243.04)) hPa; PH2O(37 C) = 47.0 mmHg). RH = 1 is ATPS; 22 C,
+// 760 mmHg: 1.091 saturated, 1.105 at 50 %; 37 C saturated: exactly 1.
 double btps_factor(double temperature_c, double pressure_mmhg, double relative_humidity = 1.0);
 
 // ---- Curves --------------------------------------------------------------------------
