@@ -3,7 +3,9 @@
 // digits repeats values past 100 s at 125 Hz). Real gaps, reversals and stalls fail naming the
 // line.
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <map>
 
 #include "clip_internal.hpp"
 
@@ -29,7 +31,7 @@ double printed_step(double x) {
 std::string at_line(const std::string& name, const Table& t, size_t r) { return name + ":" + std::to_string(t.lines[r]) + ": "; }
 
 // The uniform clock t0 + k dt by least squares over the rows; true when every time lies within
-// half its printed step of it (plus a hair of floating point).
+// half its printed step of it (plus the fit's own error and a hair of floating point).
 bool uniform_clock_explains(const std::vector<double>& time, const std::vector<double>& step, double& t0, double& dt,
                             double& worst) {
     const size_t n = time.size();
@@ -46,7 +48,8 @@ bool uniform_clock_explains(const std::vector<double>& time, const std::vector<d
     for (size_t k = 0; k < n && ok; ++k) {
         const double e = std::fabs(time[k] - (t0 + dt * (double)k));
         worst = std::max(worst, e);
-        ok = e <= 0.5 * step[k] + 1e-9 * std::max(1.0, std::fabs(time[k])) + 1e-3 * dt;
+        // (5 % of the half step for the fitted clock's own error, ~ step / sqrt(n))
+        ok = e <= 0.525 * step[k] + 1e-9 * std::max(1.0, std::fabs(time[k])) + 1e-3 * dt;
     }
     return ok;
 }
@@ -86,7 +89,19 @@ Status resolve_clock(const Table& t, int tcol, const ClipImportOptions& opt, con
     if (n < 2) return Status::error(name + ": too short: one data row");
     const std::vector<double>& raw = t.columns[(size_t)tcol];
     std::vector<double> time(n), step(n);
-    for (size_t r = 0; r < n; ++r) time[r] = raw[r] * scale, step[r] = printed_step(raw[r]) * scale;
+    for (size_t r = 0; r < n; ++r) time[r] = raw[r] * scale;
+    // A value's printed step from the finest one among the values of its decade: "%g" drops
+    // trailing zeros and "%.2f" prints 100.00, which both read back as 100 (step 1, seemingly).
+    std::map<int, double> finest;
+    double finest_all = 1e300;
+    auto decade = [](double x) { return x == 0 ? INT_MIN : (int)std::floor(std::log10(std::fabs(x))); };
+    for (size_t r = 0; r < n; ++r) {
+        const double ps = printed_step(raw[r]);
+        const int d = decade(raw[r]);
+        finest[d] = finest.count(d) ? std::min(finest[d], ps) : ps;
+        finest_all = std::min(finest_all, ps);
+    }
+    for (size_t r = 0; r < n; ++r) step[r] = (raw[r] == 0 ? finest_all : finest[decade(raw[r])]) * scale;
 
     // 1. A uniform clock that every printed time rounds from (the usual case, and the clock a
     //    coarsely printed column implies: its repeats and jumps are the printing's, not the device's).

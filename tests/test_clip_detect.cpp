@@ -167,6 +167,10 @@ TEST_CASE("clock: a time column quantised by its printing becomes the uniform cl
     REQUIRE(import(with_times(t1000, q, "%.5g", "time,flow (L/s)"), rec));
     CHECK(rec.rate_hz == doctest::Approx(125.0).epsilon(1e-5));
     CHECK(std::fabs(rec.source_start_s - (1000.0 + rec.trim_start_s)) < 2e-3);  // the clock from 0.1 s steps
+    // Fixed two decimals at 125 Hz: every step is 0.01 or 0.00 from the start.
+    REQUIRE(import(with_times(t, q, "%.2f", "time,flow (L/s)"), rec));
+    CHECK(rec.rate_hz == doctest::Approx(125.0).epsilon(1e-6));
+    CHECK(has_line(rec, "quantised by its printing (steps of 0.01 s from line 3"));
     // A real gap (300 rows lost) in that printing: refused at the line after it.
     std::vector<double> tg, qg;
     for (size_t k = 0; k < t.size(); ++k)

@@ -1,6 +1,7 @@
 // libFuzzer harness: the spirometer / respiration-belt CSV importer (parse_table, import_recording
-// with detected and with stated columns, rate and kind), then curve fitting and the .pnc writer on
-// whatever it accepts, and the runtime loader on what the writer produced.
+// with detected and with stated columns, rate, kind, gas and sign), then curve fitting and the
+// .pnc writer on whatever it accepts, the runtime loader on what the writer produced, and the
+// curve on the source's clock (clip_to_csv with source_time).
 #include <cstdint>
 #include <cstdlib>
 #include <string>
@@ -26,6 +27,9 @@ void import_and_bake(std::string_view text, const ClipImportOptions& o) {
     pn_clip c;
     if (pn_clip_load(aligned, bytes.size(), &c) != PN_OK) std::abort();
     std::free(aligned);
+    // The curve on the recording's own clock (every imported clip stores one).
+    std::string csv;
+    if (!clip_to_csv(bytes, "fuzz.pnc", 1.0, csv, true)) std::abort();
 }
 
 }  // namespace
@@ -48,5 +52,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     flow.time_scale = 0.001f;
     flow.trim_to_breaths = false;
     import_and_bake(text, flow);
+    ClipImportOptions ambient;  // stated: gas at room conditions, inspiration negative, fitted drift
+    ambient.gas = ClipImportOptions::Gas::ambient;
+    ambient.room_temperature_c = 30.f;
+    ambient.inspiration_sign = -1;
+    ambient.drift = DriftMethod::gas_factor;
+    import_and_bake(text, ambient);
     return 0;
 }
