@@ -1,14 +1,12 @@
 // Shared helpers for the clip tests: clips built in memory and kept in aligned storage.
 #pragma once
 
-#include <doctest/doctest.h>
-
 #include <cmath>
-#include <cstdlib>
 #include <string>
 #include <sys/stat.h>
 #include <vector>
 
+#include "ci.hpp"
 #include "pneuma/baker/clip.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/clip.h"
@@ -40,24 +38,18 @@ inline bool procedural_clip(ClipAsset& a, pn_breath_state state, float seconds, 
     return load_clip(a);
 }
 
-// Path of the shared data folder when it exists (tests skip otherwise).
+// Path of the shared data folder when it exists, else empty (tests skip otherwise: ci.hpp).
 inline std::string shared_data(const std::string& rel) {
     const std::string p = std::string(PNEUMA_SHARED_DATA) + "/" + rel;
     struct stat st {};
     return ::stat(p.c_str(), &st) == 0 ? p : std::string();
 }
 
-// The same, for a test that needs the file: when it is absent the test says it skipped, except
-// under CI=true, where a skipped real-data test is a failure (CI must run them).
+// The same, for a test that needs the file: empty after reporting the skip (ci.hpp: under
+// CI=true a skip is a failure).
 inline std::string require_shared_data(const std::string& rel) {
     const std::string p = shared_data(rel);
-    if (p.empty()) {
-        const char* ci = std::getenv("CI");
-        if (ci && std::string(ci) == "true")
-            FAIL_CHECK("../shared/data/" << rel << " is absent and CI=true: real-data tests must run in CI");
-        else
-            MESSAGE("skipped: ../shared/data/" << rel << " is absent");
-    }
+    if (p.empty()) skip("../shared/data/" + rel + " is absent");
     return p;
 }
 

@@ -9,6 +9,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "ci.hpp"
 #include "clip_synth.hpp"
 
 using namespace pneuma_test;

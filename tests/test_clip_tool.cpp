@@ -9,6 +9,7 @@
 #include <string>
 
 #include "clip_support.hpp"
+#include "ci.hpp"
 #include "tool_support.hpp"
 
 namespace {
@@ -101,9 +102,16 @@ TEST_CASE("pneuma-bake clip imports a recording and round-trips through --sample
     CHECK(r.out.find(csv + ":4: column 2 ('flow (L/s)'): 'x' is not a number") != std::string::npos);
     std::ifstream after(pnc, std::ios::binary);
     CHECK(std::string((std::istreambuf_iterator<char>(after)), std::istreambuf_iterator<char>()) == old);
-    CHECK(run("clip " + csv).code == 1);
-    CHECK(run("clip " + csv + " --out x.pnc --bogus 1").out.find("unknown option --bogus") != std::string::npos);
-    CHECK(run("breath --state sleepy --out x.pnc").code == 1);
+    // Bad command lines: exit status 2, the message names the option.
+    r = run("clip " + csv);
+    CHECK(r.code == 2);
+    CHECK(r.out.find("--out is required") != std::string::npos);
+    r = run("clip " + csv + " --out x.pnc --bogus 1");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("--bogus") != std::string::npos);
+    r = run("breath --state sleepy --out x.pnc");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("--state: sleepy not in {rest,deep,exertion,panting,speech,sinusoid}") != std::string::npos);
     CHECK(run("clip --sample /nonexistent.pnc").out.find("cannot open") != std::string::npos);
     for (const std::string& f : {csv, pnc, back}) std::remove(f.c_str());
 }
@@ -169,8 +177,9 @@ TEST_CASE("pneuma-bake clip keeps the source clock: --sample --source-time and i
     REQUIRE(r.code == 0);
     CHECK(r.out.find("gas: inspired x 1.07") != std::string::npos);  // btps_factor(30, 740, 0.4)
     CHECK(r.out.find("room air at 30 C, 40 % RH, 740 mmHg") != std::string::npos);
-    CHECK(run("clip " + csv + " --btps warm --out " + pnc).out.find("--btps needs auto, ambient, device or a factor") !=
-          std::string::npos);
+    r = run("clip " + csv + " --btps warm --out " + pnc);
+    CHECK(r.code == 2);  // a bad command line
+    CHECK(r.out.find("--btps needs auto, ambient, device or a factor") != std::string::npos);
     CHECK(run("clip " + csv + " --inspiration positive --out " + pnc).out.find("inspiration: positive (given") != std::string::npos);
     for (const std::string& f : {csv, pnc}) std::remove(f.c_str());
 }
