@@ -27,14 +27,7 @@ struct Case {
 };
 
 ExportSpec flow_export(const char* name, double rate, double unit, int sign, const char* header, char delim = ',') {
-    ExportSpec s;
-    s.name = name;
-    s.rate_hz = rate;
-    s.unit = unit;
-    s.inspiration_sign = sign;
-    s.header = header;
-    s.delimiter = delim;
-    return s;
+    return ExportSpec{.name = name, .rate_hz = rate, .unit = unit, .inspiration_sign = sign, .header = header, .delimiter = delim};
 }
 
 // Room air at 22 C, 50 % RH, 760 mmHg (the importer's stated defaults) warmed and humidified

@@ -16,6 +16,40 @@ namespace {
 using Run = pneuma_test::ToolRun;
 Run run(const std::string& args, bool merge_stderr = true) { return pneuma_test::run_tool(args, merge_stderr); }
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
+
+// What `clip --sample` printed, row by row against the runtime sampling the .pnc at the row's
+// time less `offset` (its source_start_s with --source-time): the header line, the row count,
+// the first time and the largest |volume| + |share| difference.
+struct Sampled {
+    std::string header;
+    size_t rows = 0;
+    double first = -1, worst = 0;
+};
+Sampled against_runtime(const std::string& printed, const std::string& pnc, double offset) {
+    Sampled out;
+    std::istringstream in(printed);
+    std::getline(in, out.header);
+    pneuma::baker::AlignedBytes bytes;
+    REQUIRE(pneuma::baker::read_file(pnc, bytes));
+    pn_clip clip;
+    REQUIRE(pn_clip_load(bytes.data(), bytes.size(), &clip) == PN_OK);
+    std::string line;
+    while (std::getline(in, line)) {
+        double t, v, s;
+        REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf", &t, &v, &s) == 3);
+        if (out.rows++ == 0) out.first = t;
+        float fv, fs;
+        pn_clip_sample(&clip, (float)(t - offset), 0, nullptr, &fv, &fs);
+        out.worst = std::max(out.worst, std::fabs(fv - v) + std::fabs(fs - s));
+    }
+    return out;
+}
+
+// A number `pneuma-bake info` printed under "key" (its first occurrence), NaN when absent.
+double info_number(const std::string& printed, const std::string& key) {
+    const size_t at = printed.find("\"" + key + "\": ");
+    return at == std::string::npos ? NAN : std::atof(printed.c_str() + at + key.size() + 4);
+}
 }  // namespace
 
 TEST_CASE("pneuma-bake breath, clip --sample and info") {
@@ -37,26 +71,10 @@ TEST_CASE("pneuma-bake breath, clip --sample and info") {
     // --sample prints CSV at the asked rate, equal to the runtime sampler.
     r = run("clip --sample " + pnc + " --rate 100", false);
     REQUIRE(r.code == 0);
-    std::istringstream in(r.out);
-    std::string line;
-    std::getline(in, line);
-    CHECK(line == "time_s,volume_l,chest_share");
-    pneuma::baker::AlignedBytes bytes;
-    REQUIRE(pneuma::baker::read_file(pnc, bytes));
-    pn_clip clip;
-    REQUIRE(pn_clip_load(bytes.data(), bytes.size(), &clip) == PN_OK);
-    size_t rows = 0;
-    double worst = 0;
-    while (std::getline(in, line)) {
-        double t, v, s;
-        REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf", &t, &v, &s) == 3);
-        float fv, fs;
-        pn_clip_sample(&clip, (float)t, 0, nullptr, &fv, &fs);
-        worst = std::max(worst, std::fabs(fv - v) + std::fabs(fs - s));
-        ++rows;
-    }
-    CHECK(rows == 5001);  // 50 s at 100 Hz, both ends
-    CHECK(worst < 2e-5);
+    const Sampled sampled = against_runtime(r.out, pnc, 0.0);
+    CHECK(sampled.header == "time_s,volume_l,chest_share");
+    CHECK(sampled.rows == 5001);  // 50 s at 100 Hz, both ends
+    CHECK(sampled.worst < 2e-5);
     std::remove(pnc.c_str());
 }
 
@@ -145,33 +163,17 @@ TEST_CASE("pneuma-bake clip keeps the source clock: --sample --source-time and i
     CHECK(r.out.find("source clock: the clip's t = 0 is 25") != std::string::npos);
     r = run("info " + pnc);
     REQUIRE(r.code == 0);
-    const size_t at = r.out.find("\"source_start_s\": ");
-    REQUIRE(at != std::string::npos);
-    const double start = std::atof(r.out.c_str() + at + 18);
+    const double start = info_number(r.out, "source_start_s");
     CHECK(start >= 250.0);
     CHECK(start < 256.0);  // the first whole breath starts within the first 6 s
     // --source-time: the same curve, its times on the recording's clock.
     r = run("clip --sample " + pnc + " --rate 10 --source-time", false);
     REQUIRE(r.code == 0);
-    std::istringstream in(r.out);
-    std::string line;
-    std::getline(in, line);
-    CHECK(line == "source_time_s,volume_l,chest_share");
-    pneuma::baker::AlignedBytes bytes;
-    REQUIRE(pneuma::baker::read_file(pnc, bytes));
-    pn_clip clip;
-    REQUIRE(pn_clip_load(bytes.data(), bytes.size(), &clip) == PN_OK);
-    double first = -1, worst = 0;
-    while (std::getline(in, line)) {
-        double t, v, sh;
-        REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf", &t, &v, &sh) == 3);
-        if (first < 0) first = t;
-        float fv;
-        pn_clip_sample(&clip, (float)(t - start), 0, nullptr, &fv, nullptr);
-        worst = std::max(worst, std::fabs(fv - v));
-    }
-    CHECK(first == doctest::Approx(start).epsilon(1e-6));
-    CHECK(worst < 2e-5);
+    const Sampled sampled = against_runtime(r.out, pnc, start);
+    CHECK(sampled.header == "source_time_s,volume_l,chest_share");
+    CHECK(sampled.first == doctest::Approx(start).epsilon(1e-6));
+    CHECK(sampled.rows > 400);
+    CHECK(sampled.worst < 2e-5);
     // Room conditions are options; a bad --btps word is refused.
     r = run("clip " + csv + " --btps ambient --temperature 30 --humidity 40 --pressure 740 --out " + pnc);
     REQUIRE(r.code == 0);
@@ -194,9 +196,7 @@ TEST_CASE("pneuma-bake clip on the real recording") {
     CHECK(r.out.find("inspiration: positive") != std::string::npos);
     r = run("info " + pnc);
     REQUIRE(r.code == 0);
-    const size_t at = r.out.find("\"curves_ratio\": ");
-    REQUIRE(at != std::string::npos);
-    const double ratio = std::atof(r.out.c_str() + at + 16);
+    const double ratio = info_number(r.out, "curves_ratio");
     MESSAGE("pneuma-bake info: curves_ratio " << ratio);
     CHECK(ratio >= 20.0);
     std::remove(pnc.c_str());
