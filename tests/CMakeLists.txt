@@ -1,4 +1,5 @@
 find_package(doctest CONFIG REQUIRED)
+find_package(nlohmann_json 3.11 CONFIG REQUIRED)  # header-only: the clip tests read .pnc metadata
 include(doctest)
 
 # Runtime and asset tests: the runtime plus the header-only-dependency asset writer
@@ -6,7 +7,7 @@ include(doctest)
 add_executable(pneuma_tests
   main.cpp test_container.cpp test_baked.cpp test_simd.cpp test_alloc.cpp test_malformed.cpp test_golden.cpp
   test_clip_runtime.cpp test_clip_format.cpp test_breath.cpp test_clip_import.cpp test_clip_detect.cpp test_clip_conventions.cpp test_clip_gltf.cpp)
-target_link_libraries(pneuma_tests PRIVATE pneuma::runtime pneuma::baker_core doctest::doctest)
+target_link_libraries(pneuma_tests PRIVATE pneuma::runtime pneuma::baker_core nlohmann_json::nlohmann_json doctest::doctest)
 target_compile_definitions(pneuma_tests PRIVATE PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 if(PNEUMA_NO_SIMD)

@@ -181,7 +181,7 @@ TEST_CASE("pneuma-bake clip keeps the source clock: --sample --source-time and i
     CHECK(r.out.find("room air at 30 C, 40 % RH, 740 mmHg") != std::string::npos);
     r = run("clip " + csv + " --btps warm --out " + pnc);
     CHECK(r.code == 2);  // a bad command line
-    CHECK(r.out.find("--btps needs auto, ambient, device or a factor") != std::string::npos);
+    CHECK(r.out.find("--btps: warm is neither a factor > 0 nor auto, ambient or device") != std::string::npos);
     CHECK(run("clip " + csv + " --inspiration positive --out " + pnc).out.find("inspiration: positive (given") != std::string::npos);
     for (const std::string& f : {csv, pnc}) std::remove(f.c_str());
 }

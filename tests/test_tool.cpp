@@ -197,7 +197,7 @@ TEST_CASE("pneuma-bake bad options: exit status 2 and a message naming the optio
         {"render --out d --height 50", {"--height: 50 is outside [200, 4000]"}},
         {"synth --out d --seed -1", {"--seed: -1 is below 0"}},
         {"reconstruct --model m.pnml --s 0.5 --v 1 --out o.obj --gender 3", {"--gender: 3 is outside [0, 1]"}},
-        {"clip in.csv --out o.pnc --btps warm", {"--btps: warm is neither a factor > 0 nor 'auto'"}},
+        {"clip in.csv --out o.pnc --btps warm", {"--btps: warm is neither a factor > 0 nor auto, ambient or device"}},
         {"breath --state rest --out o.pnc --phrases 1-3", {"--phrases: item '1-3' is not START:DURATION"}},
         {"demo --model m.pnml --relearn", {"--model excludes --relearn"}},
         {"demo --model-report r", {"--model-report requires --model"}},

@@ -25,7 +25,7 @@ CLI::Validator btps_value() {
             double f = 0;
             if (in == "auto" || in == "ambient" || in == "device" || (CLI::detail::lexical_cast(in, f) && f > 0 && std::isfinite(f)))
                 return "";
-            return in + ": --btps needs auto, ambient, device or a factor";
+            return in + " is neither a factor > 0 nor auto, ambient or device";
         },
         "");
 }
