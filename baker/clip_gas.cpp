@@ -88,16 +88,26 @@ ZeroOffset estimate_zero_offset(const std::vector<double>& q, double rate, const
     const double bw = 0.5 * flat, tm = 0.5 * z.end_s, span = std::max(1.0, z.end_s);
     double best_score = -1, best_c0 = 0, best_c1 = 0;
     const int steps = 40;
+    const size_t nc = cand.size();
+    std::vector<std::pair<double, double>> yw(nc);  // (level less the line's slope part, weight), sorted
+    std::vector<double> sw(nc + 1), swy(nc + 1), swyy(nc + 1);
     for (int k = -steps; k <= steps; ++k) {
         const double c1 = 0.2 * peak / span * (double)k / steps;
-        for (const Cand& c : cand) {
-            const double y = c.level - c1 * (c.t - tm);
-            double score = 0;
-            for (const Cand& d : cand) {
-                const double u = (d.level - c1 * (d.t - tm) - y) / bw;
-                if (std::fabs(u) < 1) score += d.weight * (1 - u * u);
-            }
-            score -= 1e-3 * std::abs(k);  // ties: the flatter line
+        for (size_t i = 0; i < nc; ++i) yw[i] = {cand[i].level - c1 * (cand[i].t - tm), cand[i].weight};
+        std::sort(yw.begin(), yw.end());
+        for (size_t i = 0; i < nc; ++i) {
+            const auto [y, wt] = yw[i];
+            sw[i + 1] = sw[i] + wt, swy[i + 1] = swy[i] + wt * y, swyy[i + 1] = swyy[i] + wt * y * y;
+        }
+        // Epanechnikov kernel density at each candidate: sum of w (1 - ((y_j - y) / bw)^2) over
+        // |y_j - y| < bw, from prefix sums over the sorted levels.
+        size_t lo = 0, hi = 0;
+        for (size_t i = 0; i < nc; ++i) {
+            const double y = yw[i].first;
+            while (yw[lo].first <= y - bw) ++lo;
+            while (hi < nc && yw[hi].first < y + bw) ++hi;
+            const double w = sw[hi] - sw[lo], wy = swy[hi] - swy[lo], wyy = swyy[hi] - swyy[lo];
+            const double score = w - (wyy - 2 * y * wy + y * y * w) / (bw * bw) - 1e-3 * std::abs(k);  // ties: the flatter line
             if (score > best_score) best_score = score, best_c0 = y, best_c1 = c1;
         }
     }

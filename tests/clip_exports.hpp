@@ -129,6 +129,7 @@ struct ExportSpec {
     double expired_factor = 1;      // and expired flow / this
     double volume_level_l = 2.5;    // volume exports: the level the device's integration starts from
     double noise_l_s = 0;           // sensor noise, white, L/s RMS (flow exports), seeded by the name
+    double seconds = 0;             // > 0: only the first this many seconds of the recording
 };
 
 inline double export_offset(const ExportSpec& s, double t, double duration) {
@@ -146,7 +147,8 @@ inline std::string export_text(const TrueBreathing& truth, const ExportSpec& s) 
     std::string out;
     for (const std::string& p : s.preamble) out += p + "\n";
     if (!s.header.empty()) out += s.header + "\n";
-    const size_t n = (size_t)std::floor(truth.duration() * s.rate_hz + 1e-9) + 1;
+    const double span = s.seconds > 0 ? std::min(s.seconds, truth.duration()) : truth.duration();
+    const size_t n = (size_t)std::floor(span * s.rate_hz + 1e-9) + 1;
     std::vector<double> sig(n);
     double lo = 1e300, hi = -1e300;
     std::mt19937 rng((uint32_t)std::hash<std::string>{}(s.name));

@@ -59,8 +59,9 @@ std::vector<Case> cases() {
     // Units, signs, headers, delimiters and rates.
     add(flow_export("L/s, 25 Hz, no header", 25, 1, 1, ""), "positive");
     {
-        ExportSpec s = flow_export("L/s, 1000 Hz, 'time,flow', inspiration negative, clock from 3600 s", 1000, 1, -1, "time,flow");
-        s.time_origin_s = 3600;
+        ExportSpec s = flow_export("L/s, 1000 Hz, 'time,flow', inspiration negative, clock from 3600 s, the first 60 s", 1000, 1, -1,
+                                   "time,flow");
+        s.time_origin_s = 3600, s.seconds = 60;  // (a shorter take: at 1000 Hz the fit dominates the test's time)
         add(s, "negative");
     }
     {
