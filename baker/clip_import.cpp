@@ -224,6 +224,27 @@ void choose_units(Work& w, const std::vector<double>& f) {
     w.out.unit_how = "detected from the median tidal volume: " + others + "; closest to a plausible 0.6 L";
 }
 
+// `--drift gas`: the factor on expired flow that keeps the end-expiratory levels I_j + g X_j
+// level (least squares), clamped to 0.75..1.33 with a warning.
+double fitted_expired_ratio(Work& w, const std::vector<double>& f, const Onsets& on) {
+    const double rate = w.clock.rate_hz;
+    std::vector<double> ins(w.n), exs(w.n);
+    for (size_t i = 0; i < w.n; ++i) ins[i] = std::max(f[i], 0.0), exs[i] = std::min(f[i], 0.0);
+    const std::vector<double> I = integrate(ins, rate), X = integrate(exs, rate);
+    std::vector<double> Ij, Xj;
+    for (size_t i : on.inhale) Ij.push_back(I[i]), Xj.push_back(X[i]);
+    const double mi = std::accumulate(Ij.begin(), Ij.end(), 0.0) / (double)std::max<size_t>(1, Ij.size());
+    const double mx = std::accumulate(Xj.begin(), Xj.end(), 0.0) / (double)std::max<size_t>(1, Xj.size());
+    double cov = 0, var = 0;
+    for (size_t j = 0; j < Ij.size(); ++j) cov += (Ij[j] - mi) * (Xj[j] - mx), var += (Xj[j] - mx) * (Xj[j] - mx);
+    double g = var > 0 ? -cov / var : 1.0;
+    if (!(g > 0.75 && g < 1.33)) {
+        w.out.report.push_back("warning: inspired/expired ratio " + fmt("%.3g", g) + " is far from 1 (leak?); clamped to 0.75..1.33");
+        g = std::clamp(g, 0.75, 1.33);
+    }
+    return g;
+}
+
 // Gas factors (measured -> BTPS) from the option, the header, or physics with the recording's
 // own balance choosing "ambient" or "already BTPS"; `--drift gas` fits the ratio instead.
 Status apply_gas(Work& w, std::vector<double>& f) {
@@ -253,21 +274,7 @@ Status apply_gas(Work& w, std::vector<double>& f) {
     double factor = opt.inspired_gas_factor;
     std::string said, how;
     if (opt.drift == DriftMethod::gas_factor) {
-        // The old way: the ratio that keeps the end-expiratory levels level (least squares).
-        std::vector<double> ins(w.n), exs(w.n);
-        for (size_t i = 0; i < w.n; ++i) ins[i] = std::max(f[i], 0.0), exs[i] = std::min(f[i], 0.0);
-        const std::vector<double> I = integrate(ins, rate), X = integrate(exs, rate);
-        std::vector<double> Ij, Xj;
-        for (size_t i : on.inhale) Ij.push_back(I[i]), Xj.push_back(X[i]);
-        const double mi = std::accumulate(Ij.begin(), Ij.end(), 0.0) / (double)std::max<size_t>(1, Ij.size());
-        const double mx = std::accumulate(Xj.begin(), Xj.end(), 0.0) / (double)std::max<size_t>(1, Xj.size());
-        double cov = 0, var = 0;
-        for (size_t j = 0; j < Ij.size(); ++j) cov += (Ij[j] - mi) * (Xj[j] - mx), var += (Xj[j] - mx) * (Xj[j] - mx);
-        double g = var > 0 ? -cov / var : 1.0;
-        if (!(g > 0.75 && g < 1.33)) {
-            o.report.push_back("warning: inspired/expired ratio " + fmt("%.3g", g) + " is far from 1 (leak?); clamped to 0.75..1.33");
-            g = std::clamp(g, 0.75, 1.33);
-        }
+        const double g = fitted_expired_ratio(w, f, on);
         o.gas_inspired = 1, o.gas_expired = g, o.gas_mode = "fitted", o.gas_source = "fitted";
         how = "fitted to the end-expiratory levels (--drift gas); inspired gas taken as measured" +
               std::string(opt.gas != Gas::automatic ? " (--btps is not used with --drift gas)" : "") + "; " + balance;

@@ -110,8 +110,8 @@ struct ImportedRecording {
     double inspiration_confidence = 0;  // 0..1 (1 when given or from the header)
     double inspiration_votes[3] = {0, 0, 0};
     double lowpass_hz = 0, residual_drift_l_per_min = 0, drift_before_l_per_min = 0;
-    // Zero-flow offset, L/s, at the clip's source span start and end (a drifting zero), from
-    // `offset_pauses` end-expiratory pauses; how it was found.
+    // Zero-flow offset, L/s, at the recording's first and last sample (a drifting zero), from
+    // the end-expiratory pauses of `offset_pauses` breaths; how it was found.
     double zero_offset = 0, zero_offset_end = 0;
     size_t offset_pauses = 0;
     std::string offset_source, offset_how;  // source: "end-expiratory pauses" or "device zero"
