@@ -182,7 +182,7 @@ TEST_CASE("sighs: a stacked inspiration to 2-3 x VT, a long expiration and a pau
     }
 }
 
-TEST_CASE("exertion: VT first, then rate; EELV drops; recovery toward rest afterwards") {
+TEST_CASE("exertion: VT first, then rate, EELV drops, recovery toward rest afterwards") {
     pn_breath_params rest = preset(PN_BREATH_REST), ex = preset(PN_BREATH_EXERTION);
     rest.variability = ex.variability = 0.f;
     rest.sigh_interval_s = ex.sigh_interval_s = 0.f;
@@ -292,7 +292,7 @@ TEST_CASE("speech: a quick inhale before each phrase, a slow linear exhale throu
     CHECK(quiet >= 2);
 }
 
-TEST_CASE("long generator steps report every breath with its age; stepping allocates nothing") {
+TEST_CASE("long generator steps report every breath with its age, stepping allocates nothing") {
     pn_breath_params p = preset(PN_BREATH_REST);
     p.variability = 0.f;
     p.sigh_interval_s = 0.f;

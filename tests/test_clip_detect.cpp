@@ -107,7 +107,7 @@ TEST_CASE("sign: the header's words decide, physiology decides without them, --i
     CHECK(has_line(rec, "pass --inspiration negative if wrong"));
 }
 
-TEST_CASE("kind: from the signal without a header; refused, with what was measured, only when the evidence is split") {
+TEST_CASE("kind: from the signal without a header, refused, with what was measured, only when the evidence is split") {
     Synth sy;
     const auto v = synth_series(sy), t = times(v.size(), sy.fs), q = flow_of(v, sy.fs);
     pb::ImportedRecording rec;
@@ -147,7 +147,7 @@ TEST_CASE("kind: from the signal without a header; refused, with what was measur
     CHECK(rec.kind_how == "given");
 }
 
-TEST_CASE("clock: a time column quantised by its printing becomes the uniform clock it implies; gaps, reversals and stalls are refused by line") {
+TEST_CASE("clock: a time column quantised by its printing becomes the uniform clock it implies, gaps, reversals and stalls are refused by line") {
     Synth sy;
     sy.fs = 125;
     const auto v = synth_series(sy), q = flow_of(v, sy.fs);
@@ -192,7 +192,7 @@ TEST_CASE("clock: a time column quantised by its printing becomes the uniform cl
     CHECK(s.message().find("rec.csv:5002: time does not advance (39.992 repeated)") != std::string::npos);
 }
 
-TEST_CASE("decimal commas and semicolons are read; a mixed cell is refused by line") {
+TEST_CASE("decimal commas and semicolons are read, a mixed cell is refused by line") {
     pb::Table t;
     REQUIRE(pb::parse_table("Zeit (s);Fluss (l/s)\n0,00;0,125\n0,02;-0,5\n", "de.csv", t));
     CHECK(t.delimiter == ';');
@@ -293,7 +293,7 @@ TEST_CASE("gas: the header's word, the options, and physics with the room condit
     CHECK(s.message().find("room conditions out of range") != std::string::npos);
 }
 
-TEST_CASE("metadata: the source clock and every estimate are stored; clip_to_csv --source-time; info shows the offset") {
+TEST_CASE("metadata: the source clock and every estimate are stored, clip_to_csv --source-time, info shows the offset") {
     Synth sy;
     const auto v = synth_series(sy), q = flow_of(v, sy.fs);
     std::vector<double> t = times(v.size(), sy.fs);

@@ -86,7 +86,7 @@ TEST_CASE("bad input fails with a message naming the line") {
     CHECK(s.message().find("no signal column named 'pressure' (columns: time, flow)") != std::string::npos);
 }
 
-TEST_CASE("flow units are detected from the tidal volume and printed; sign is detected") {
+TEST_CASE("flow units are detected from the tidal volume and printed, sign is detected") {
     Synth sy;
     const auto v = synth_series(sy);
     const auto q = flow_of(v, sy.fs);
@@ -177,7 +177,7 @@ TEST_CASE("drift of 1 L/min is corrected to under 0.02 L over 2 minutes, by both
     CHECK(has_line(rec2, "fitted to the end-expiratory levels"));
 }
 
-TEST_CASE("breaths, rate and sighs on a synthetic recording; fit within tolerance everywhere") {
+TEST_CASE("breaths, rate and sighs on a synthetic recording, fit within tolerance everywhere") {
     Synth sy;
     sy.rate_bpm = 17;
     sy.seconds = 150;
@@ -234,7 +234,7 @@ TEST_CASE("BTPS factor: the published table, humidity, and a stated factor appli
     CHECK(has_line(rec, "gas: inspired x 1.0900, expired x 1.0000 (factor: given"));
 }
 
-TEST_CASE("one belt is scaled to a tidal volume; two belts also give the chest share") {
+TEST_CASE("one belt is scaled to a tidal volume, two belts also give the chest share") {
     Synth sy;
     sy.seconds = 120;
     const auto w = synth_series(sy);

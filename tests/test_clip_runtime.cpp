@@ -221,7 +221,7 @@ TEST_CASE("a loopable clip loops without a seam, and per-NPC offsets shift the t
     CHECK(op.v == doctest::Approx(oq.v).epsilon(1e-4));
 }
 
-TEST_CASE("crossfades are continuous and end on the new source; controls act separately") {
+TEST_CASE("crossfades are continuous and end on the new source, controls act separately") {
     ClipAsset a, b;
     REQUIRE(procedural_clip(a, PN_BREATH_DEEP, 30.f, 3));
     REQUIRE(procedural_clip(b, PN_BREATH_REST, 30.f, 4));

@@ -134,7 +134,7 @@ TEST_CASE("pneuma-bake clip imports a recording and round-trips through --sample
     for (const std::string& f : {csv, pnc, back}) std::remove(f.c_str());
 }
 
-TEST_CASE("pneuma-bake clip keeps the source clock: --sample --source-time and info show it; gas and sign options") {
+TEST_CASE("pneuma-bake clip keeps the source clock: --sample --source-time and info show it, gas and sign options") {
     // 60 s at 50 Hz on a session clock starting at 250 s, semicolons and decimal commas, flow in
     // L/min with inspiration negative, a zero offset of +1 L/min.
     const std::string csv = "pneuma_test_src.csv", pnc = "pneuma_test_src.pnc";
