@@ -7,19 +7,9 @@
 #include "commands.hpp"
 #include "pneuma/baker/demo.hpp"
 #include "progress_bar.hpp"
+#include "share_path.hpp"
 
 namespace pneuma::tool {
-
-// The default learned model that ships with pneuma-bake: <prefix>/share/pneuma/default_model.pnml
-// for <prefix>/bin/pneuma-bake (installed) and <build>/baker/pneuma-bake (build tree); the
-// environment variable PNEUMA_DEFAULT_MODEL overrides it.
-static std::string default_model_path() {
-    if (const char* e = std::getenv("PNEUMA_DEFAULT_MODEL"); e && *e) return e;
-    std::error_code ec;
-    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    if (ec) return "share/pneuma/default_model.pnml";
-    return (exe.parent_path().parent_path() / "share" / "pneuma" / "default_model.pnml").string();
-}
 
 namespace {
 
@@ -43,7 +33,8 @@ int run_demo(DemoArgs& a) {
                 o.model_report = o.model + ".report";
         }
     } else if (!relearn) {
-        const std::string def = default_model_path();
+        // The default learned model that ships with pneuma-bake (PNEUMA_DEFAULT_MODEL overrides it).
+        const std::string def = share_path("PNEUMA_DEFAULT_MODEL", "default_model.pnml");
         if (std::filesystem::is_regular_file(def)) {
             o.model = def;
             o.model_report = std::filesystem::path(def).replace_extension().string() + "_report";
@@ -56,6 +47,13 @@ int run_demo(DemoArgs& a) {
         const char* def = "../shared/data/respiration/bio_eventrelated_100hz.csv";
         if (std::filesystem::exists(def)) o.recording = def;
     }
+    // The breath studio: its page beside pneuma-bake (share/pneuma/studio) and CesiumMan walking
+    // when the shared data is there (else the default body).
+    o.studio_page_dir = share_path("PNEUMA_STUDIO_DIR", "studio");
+    if (!o.studio_character.empty() && !std::filesystem::is_regular_file(o.studio_character))
+        return fail("demo: --studio-character: cannot open '" + o.studio_character + "'");
+    if (o.studio_character.empty() && std::filesystem::exists("../shared/data/characters/CesiumMan.glb"))
+        o.studio_character = "../shared/data/characters/CesiumMan.glb";
     if (!missing_default.empty() && !quiet)
         std::printf("the default model is not built (no %s: build the target pneuma_default_model); learning one\n", missing_default.c_str());
     ProgressBar bar;
@@ -86,7 +84,8 @@ Runner cmd_demo(CLI::App& app) {
         "bin/ folder; the environment variable PNEUMA_DEFAULT_MODEL overrides it), or synthesises a corpus and\n"
         "learns one (--relearn), bakes it onto the default body and a second shape-space body, makes a breath clip\n"
         "(a belt recording, else procedural rest breathing), and writes the assets, GLBs with morph targets and a\n"
-        "breathing animation, heat maps, the training report's plots and index.html showing all of it.\n");
+        "breathing animation, heat maps, the training report's plots and index.html showing all of it, and, with\n"
+        "the WebAssembly build, the breath studio (studio/, docs/studio.md).\n");
     auto a = std::make_shared<DemoArgs>();
     app.add_option("--out", a->o.out, "output folder (created; its corpus/ subfolder is replaced)")->type_name("DIR");
     CLI::Option* model = app.add_option("--model", a->o.model, "the learned model to bake instead of the default model")
@@ -100,6 +99,8 @@ Runner cmd_demo(CLI::App& app) {
     model->excludes(relearn)->excludes(a->subjects)->excludes(a->seed);
     a->recording = app.add_option("--recording", a->o.recording, "a respiration belt CSV at 100 Hz for the clip")->type_name("RSP.csv")
                        ->default_str("../shared/data/respiration/bio_eventrelated_100hz.csv when present, else procedural rest breathing");
+    app.add_option("--studio-character", a->o.studio_character, "the character the breath studio (studio/) shows, baked in the run")
+        ->type_name("C.glb")->default_str("../shared/data/characters/CesiumMan.glb when present, else the default body");
     app.add_flag("--quiet", a->quiet, "no progress and no list of the files written");
     return [a] { return run_demo(*a); };
 }

@@ -26,6 +26,7 @@ Runner cmd_reconstruct(CLI::App& sub);
 Runner cmd_preview(CLI::App& sub);
 Runner cmd_bake(CLI::App& sub);
 Runner cmd_demo(CLI::App& sub);
+Runner cmd_studio(CLI::App& sub);
 
 // Prints "pneuma-bake: <message>" to stderr and returns exit code 1.
 int fail(const std::string& message);
