@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <vector>
 
+#include "ci.hpp"
 #include "pneuma/baker/clip.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/clip.h"
@@ -42,6 +43,14 @@ inline std::string shared_data(const std::string& rel) {
     const std::string p = std::string(PNEUMA_SHARED_DATA) + "/" + rel;
     struct stat st {};
     return ::stat(p.c_str(), &st) == 0 ? p : std::string();
+}
+
+// The same, for a test that needs the file: empty after reporting the skip (ci.hpp: under
+// CI=true a skip is a failure).
+inline std::string require_shared_data(const std::string& rel) {
+    const std::string p = shared_data(rel);
+    if (p.empty()) skip("../shared/data/" + rel + " is absent");
+    return p;
 }
 
 }  // namespace pneuma_test

@@ -14,17 +14,18 @@ struct ClipArgs {
     std::string input, sample_in, out, btps;
     baker::ClipImportOptions opt;
     baker::ClipFitOptions fit;
-    double rate = 0, temperature_c = 22, pressure_mmhg = 760;
-    bool quiet = false;
+    double rate = 0, humidity_pct = 50;
+    bool quiet = false, source_time = false;
 };
 
-// --btps: a factor > 0 or "auto".
+// --btps: auto, ambient, device or a factor > 0.
 CLI::Validator btps_value() {
     return CLI::Validator(
         [](std::string& in) -> std::string {
             double f = 0;
-            if (in == "auto" || (CLI::detail::lexical_cast(in, f) && f > 0 && std::isfinite(f))) return "";
-            return in + " is neither a factor > 0 nor 'auto'";
+            if (in == "auto" || in == "ambient" || in == "device" || (CLI::detail::lexical_cast(in, f) && f > 0 && std::isfinite(f)))
+                return "";
+            return in + " is neither a factor > 0 nor auto, ambient or device";
         },
         "");
 }
@@ -33,7 +34,8 @@ int sample(const ClipArgs& a) {
     baker::AlignedBytes bytes;
     if (baker::Status s = baker::read_file(a.sample_in, bytes); !s) return fail(s.message());
     std::string csv;
-    if (baker::Status s = baker::clip_to_csv(bytes.span(), a.sample_in, a.rate > 0 ? a.rate : 100.0, csv); !s) return fail(s.message());
+    if (baker::Status s = baker::clip_to_csv(bytes.span(), a.sample_in, a.rate > 0 ? a.rate : 100.0, csv, a.source_time); !s)
+        return fail(s.message());
     if (!a.out.empty()) {
         if (baker::Status s = baker::write_file_atomic(a.out, csv); !s) return fail(s.message());
         return 0;
@@ -48,11 +50,11 @@ int run_import(ClipArgs& a) {
     baker::ClipImportOptions& opt = a.opt;
     const baker::ClipFitOptions& fit = a.fit;
     opt.sample_rate_hz = (float)a.rate;
-    if (a.btps == "auto") {
-        opt.btps_factor = (float)baker::btps_factor(a.temperature_c, a.pressure_mmhg);
-    } else if (!a.btps.empty()) {
-        opt.btps_factor = std::stof(a.btps);  // checked by btps_value
-    }
+    opt.room_humidity = (float)(a.humidity_pct / 100.0);
+    using Gas = baker::ClipImportOptions::Gas;
+    if (a.btps == "ambient") opt.gas = Gas::ambient;
+    else if (a.btps == "device") opt.gas = Gas::btps;
+    else if (!a.btps.empty() && a.btps != "auto") opt.gas = Gas::factor, opt.inspired_gas_factor = std::stof(a.btps);  // checked by btps_value
     const std::string& input = a.input;
     baker::AlignedBytes text;
     if (baker::Status s = baker::read_file(input, text, uint64_t(1) << 30); !s) return fail(s.message());
@@ -89,10 +91,14 @@ Runner cmd_clip(CLI::App& app) {
     app.description(
         "import a spirometer/belt recording into a breath clip (--sample: clip to CSV)\n\n"
         "Reads a CSV recording of a breath actor: spirometer flow or volume, or one or two respiration belts (rib\n"
-        "cage and abdomen). Detects the columns, units and the sign of inspiration, low-pass filters, corrects\n"
-        "drift, finds the breaths (inhale and exhale onsets, sighs), trims to whole breaths so the clip loops, and fits\n"
-        "the volume curve (and with two belts the chest-share curve) into a .pnc clip within --tolerance. Prints what\n"
-        "it detected and the curve sizes. With --sample it prints a clip back as CSV (time_s,volume_l,chest_share).\n"
+        "cage and abdomen), with commas, semicolons, TABs or blanks and decimal points or commas. Detects the columns,\n"
+        "units, the kind of signal, the sign of inspiration (header words, else I:E, pauses and flow shape), the zero-flow\n"
+        "offset (at the end-expiratory pauses) and the gas factors to BTPS (physics, the header, or the recording's\n"
+        "balance), low-pass filters, corrects the residual drift, finds the breaths (inhale and exhale onsets, sighs),\n"
+        "trims to whole breaths so the clip loops (keeping where it starts on the recording's clock), and fits the volume\n"
+        "curve (and with two belts the chest-share curve) into a .pnc clip within --tolerance. Prints each estimate and\n"
+        "the curve sizes. With --sample it prints a clip back as CSV (time_s,volume_l,chest_share; --source-time: on\n"
+        "the recording's clock).\n"
         "Docs: docs/recording.md, docs/clips.md.\n");
     auto a = std::make_shared<ClipArgs>();
     baker::ClipImportOptions& o = a->opt;
@@ -104,8 +110,10 @@ Runner cmd_clip(CLI::App& app) {
     app.add_option("--rate", a->rate, "sample rate in Hz, instead of a time column (with --sample: rows per second, default 100)")
         ->type_name("HZ")->check(above(0))->default_str("from the time column");
     app.add_flag("--quiet", a->quiet, "print nothing");
+    app.add_flag("--source-time", a->source_time,
+                 "with --sample: the first column is source_time_s, the recording's own clock (clip time + source_start_s)");
     add_choice(app, "--signal", o.kind, {{"flow", baker::SignalKind::flow}, {"volume", baker::SignalKind::volume}, {"belt", baker::SignalKind::belt}},
-               "what the signal column holds")->default_str("from the header")->group(rec);
+               "what the signal column holds")->default_str("from the header, else from the signal")->group(rec);
     add_choice(app, "--units", o.unit,
                {{"L/s", baker::SignalUnit::litres_per_second}, {"L/min", baker::SignalUnit::litres_per_minute},
                 {"mL/s", baker::SignalUnit::millilitres_per_second}, {"L", baker::SignalUnit::litres}, {"mL", baker::SignalUnit::millilitres}},
@@ -118,17 +126,24 @@ Runner cmd_clip(CLI::App& app) {
         ->type_name("COL")->default_str("detected")->group(rec);
     app.add_option("--abdomen", o.abdomen_column, "second belt (abdomen) column: also gives the chest share s(t)")->type_name("COL")->group(rec);
     add_choice(app, "--inspiration", o.inspiration_sign, {{"auto", 0}, {"positive", 1}, {"negative", -1}},
-               "sign of inspiration in the signal (auto: detected from the breath shape)")->group(rec);
+               "sign of inspiration in the signal (auto: the header's words, else I:E, pauses and flow shape)")->group(rec);
     app.add_option("--lowpass", o.lowpass_hz, "zero-phase low-pass cutoff, Hz")->type_name("HZ")->check(above(0))
         ->default_str("12 Hz, belts 2 Hz")->group(proc);
     add_choice(app, "--drift", o.drift,
-               {{"auto", baker::DriftMethod::automatic}, {"baseline", baker::DriftMethod::baseline}, {"gas", baker::DriftMethod::gas_factor},
-                {"none", baker::DriftMethod::none}},
-               "drift correction (auto: gas factor for flow, baseline otherwise)")->group(proc);
-    app.add_option("--btps", a->btps, "BTPS factor multiplying spirometer volumes, or 'auto': from --temperature and --pressure")
-        ->type_name("FACTOR|auto")->check(btps_value())->default_str("1")->group(proc);
-    app.add_option("--temperature", a->temperature_c, "room temperature for --btps auto, degrees C")->type_name("C")->check(in_range(-50, 60))->group(proc);
-    app.add_option("--pressure", a->pressure_mmhg, "barometric pressure for --btps auto, mmHg")->type_name("MMHG")->check(above(0))->group(proc);
+               {{"auto", baker::DriftMethod::automatic}, {"line", baker::DriftMethod::line}, {"slow", baker::DriftMethod::slow},
+                {"baseline", baker::DriftMethod::baseline}, {"gas", baker::DriftMethod::gas_factor}, {"none", baker::DriftMethod::none}},
+               "residual drift after the zero offset and gas factors (auto: line for spirometers, slow for belts; gas: the "
+               "expired/inspired ratio fitted instead of physics)")->group(proc);
+    app.add_option("--btps", a->btps,
+                   "gas to BTPS (body 37 C, saturated): ambient = inspired room air warmed and humidified (--temperature, "
+                   "--humidity, --pressure), device = the device reports BTPS already, FACTOR = inspired flow x FACTOR; auto = "
+                   "the header's word, else the recording's expired/inspired balance picks ambient or device")
+        ->type_name("auto|ambient|device|FACTOR")->check(btps_value())->default_str("auto")->group(proc);
+    app.add_option("--temperature", o.room_temperature_c, "room air temperature, degrees C")->type_name("C")->check(in_range(-20, 50))->group(proc);
+    app.add_option("--humidity", a->humidity_pct, "room air relative humidity, percent")->type_name("PCT")->check(in_range(0, 100))->group(proc);
+    app.add_option("--pressure", o.pressure_mmhg, "barometric pressure, mmHg")->type_name("MMHG")->check(in_range(400, 1100))->group(proc);
+    app.add_option("--expired-temperature", o.expired_temperature_c, "expired gas at the flow sensor (saturated), degrees C")
+        ->type_name("C")->check(in_range(20, 42))->group(proc);
     app.add_option("--tidal-volume", o.belt_tidal_volume_l, "belts: the median tidal volume the signal is scaled to, litres")
         ->type_name("L")->check(above(0))->group(proc);
     app.add_option("--belt-ratio", o.belt_ratio, "two belts: rib cage : abdomen weight after normalising each")->type_name("R")->check(above(0))->group(proc);
