@@ -3,6 +3,15 @@ find_package(benchmark CONFIG REQUIRED)
 # Runtime kernels against each other and against the machine's limits (roofline table).
 add_executable(pneuma_bench bench_runtime.cpp roofline.cpp roofline_avx512.cpp)
 target_link_libraries(pneuma_bench PRIVATE pneuma::runtime pneuma::baker_core benchmark::benchmark)
+# BreathSCAPE's per-frame Poisson solve against the runtime on the same bake (bench_scape.cpp).
+# It needs the whole baker (the learned model, the bake, the solver), linked into this same
+# binary so that the ratio comes from one run, like the kernels' own ratios; the runtime library
+# itself still depends on nothing.
+if(PNEUMA_BUILD_BAKER)
+  target_sources(pneuma_bench PRIVATE bench_scape.cpp)
+  target_link_libraries(pneuma_bench PRIVATE pneuma::baker)
+  target_include_directories(pneuma_bench PRIVATE ${PROJECT_SOURCE_DIR}/baker/tool)  # share_path.hpp
+endif()
 # The machine-limit probes need AVX2+FMA code; they run only where the CPU has it.
 set_source_files_properties(roofline.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
 set_source_files_properties(roofline_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f")

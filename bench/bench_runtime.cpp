@@ -1,6 +1,8 @@
 // Runtime benchmarks: the evaluation paths side by side on a 10,000-vertex character with
 // M = 20 bases and 35% of its vertices affected, plus the machine's limits (triad bandwidth,
-// FMA throughput, memcpy), and a roofline table printed after the runs.
+// FMA throughput, memcpy), and a roofline table printed after the runs. The same binary also
+// times BreathSCAPE's per-frame Poisson solve against the runtime on the default model's bake
+// (bench_scape.cpp, built with the baker), and prints their ratio with the targets.
 //
 // Which wins where: AVX-512 wins every kernel on x86-64 that has it, then AVX2+FMA; SSE2 is the baseline
 // fallback; int16 storage halves the bytes of float32 and wins once the bases leave L1;
@@ -401,7 +403,9 @@ int main(int argc, char** argv) {
                 "bound wide", "frac");
     for (const std::string& n : rep.order) {
         const Collector::Row& r = rep.rows[n];
-        if (r.error || n.rfind("BM_Triad", 0) == 0 || n.rfind("BM_FmaPeak", 0) == 0 || n.rfind("BM_Weights", 0) == 0) continue;
+        if (r.error || n.rfind("BM_Triad", 0) == 0 || n.rfind("BM_FmaPeak", 0) == 0 || n.rfind("BM_Weights", 0) == 0 ||
+            n.rfind("BM_Scape", 0) == 0)  // BreathSCAPE's rows: their ratios below
+            continue;
         const double b2 = l2.bound(r), b5 = l5.bound(r);
         std::printf("%-44s %10.2f us %8.1f %8.3f %8.2f us %5.0f%% %8.2f us %5.0f%%\n", isa_label(n).c_str(),
                     r.seconds_per_call * 1e6, r.bytes / 1024, r.madds / 1e6, b2 * 1e6, 100 * b2 / r.seconds_per_call,
@@ -442,6 +446,15 @@ int main(int argc, char** argv) {
             std::printf("  collapsed A + v*B vs memcpy of its output: %.2fx the memcpy time (target <= 1.5x)\n", t("BM_Collapsed") / t("BM_MemcpyOutput"));
         if (t("BM_Batch/npc:64") > 0 && t("BM_SingleCalls/npc:64") > 0)
             std::printf("  batched 64 NPCs vs 64 single calls: %.2fx less per NPC (target >= 1.5x)\n", t("BM_SingleCalls/npc:64") / t("BM_Batch/npc:64"));
+        // bench_scape.cpp: BreathSCAPE's per-frame solve against the runtime on the same bake.
+        const double fast = t("BM_ScapeRuntime/isa:255"), scalar = t("BM_ScapeRuntime/isa:0");
+        for (const char* n : {"BM_ScapeFrame", "BM_ScapeReconstruct"}) {
+            const double scape = t(n);
+            if (scape <= 0 || fast <= 0) continue;
+            std::printf("  %s (%.0f us) vs the runtime on its bake: %.0fx the fastest kernel set (%.2f us), ", n, scape * 1e6, scape / fast, fast * 1e6);
+            if (scalar > 0) std::printf("%.0fx the scalar one (%.1f us)", scape / scalar, scalar * 1e6);
+            std::printf(" (target >= 500x)\n");
+        }
     };
     targets(rep.rows, "kernel medians");
     targets(rep.fast_rows, "kernels' fastest repetitions");

@@ -21,7 +21,7 @@ set(_gltf_validator PNEUMA_VALIDATE_GLTF="${PROJECT_SOURCE_DIR}/scripts/validate
 if(PNEUMA_BUILD_BAKER)
   find_package(nlohmann_json 3.11 CONFIG REQUIRED)
   add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp test_studio.cpp
-    test_gltf_animation.cpp)
+    test_gltf_animation.cpp test_poisson.cpp)
   target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker nlohmann_json::nlohmann_json doctest::doctest)
   # The character's walk and the breathing played in three.js (test_gltf_animation.cpp:
   # scripts/check-gltf-animation.sh, npm three installed into build/npm-three on first use).

@@ -30,6 +30,10 @@ public:
                 const std::vector<uint32_t>& fixed = {});
     // gradients: T x 9 row-major, in double. out: V x 3.
     void solve(const double* gradients, std::vector<double>& out) const;
+    // The same solve into out[V x 3], for a caller that solves every frame: `scratch` holds the
+    // right-hand side and is grown on the first call only, so later calls allocate nothing.
+    // Thread-safe with one scratch per thread.
+    void solve(const double* gradients, double* out, std::vector<double>& scratch) const;
     uint32_t vertex_count() const;
 
 private:
