@@ -13,9 +13,9 @@ namespace pneuma::baker {
 // copied out after init so that solve() can back-substitute the three coordinate columns in one
 // pass over L: Eigen's sparse triangular solve walks the factor once per right-hand-side column
 // (three passes each way) and its in-place permutation allocates a mask per call; one pass over
-// interleaved xyz halves the solve (0.55 against 1.15 ms on the 10,893-vertex template, 233k
-// entries in L). Every entry receives the same operations in the same order as in Eigen's solve,
-// so the results are the same bits.
+// interleaved xyz halves the solve (0.55 against 1.15 ms on the 10,893-vertex template anchored
+// at the feet, 233k entries in L). Every entry receives the same operations in the same order as
+// in Eigen's solve, so the results are the same bits.
 struct DisplacementPoisson::Impl {
     size_t V = 0;
     int nfree = 0;

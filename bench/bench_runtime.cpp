@@ -447,13 +447,16 @@ int main(int argc, char** argv) {
         if (t("BM_Batch/npc:64") > 0 && t("BM_SingleCalls/npc:64") > 0)
             std::printf("  batched 64 NPCs vs 64 single calls: %.2fx less per NPC (target >= 1.5x)\n", t("BM_SingleCalls/npc:64") / t("BM_Batch/npc:64"));
         // bench_scape.cpp: BreathSCAPE's per-frame solve against the runtime on the same bake.
-        const double fast = t("BM_ScapeRuntime/isa:255"), scalar = t("BM_ScapeRuntime/isa:0");
+        const double fast = t("BM_ScapeRuntime/isa:255/bases:0"), scalar = t("BM_ScapeRuntime/isa:0/bases:0");
+        const double nine = t("BM_ScapeRuntime/isa:255/bases:9");
         for (const char* n : {"BM_ScapeFrame", "BM_ScapeReconstruct"}) {
             const double scape = t(n);
             if (scape <= 0 || fast <= 0) continue;
-            std::printf("  %s (%.0f us) vs the runtime on its bake: %.0fx the fastest kernel set (%.2f us), ", n, scape * 1e6, scape / fast, fast * 1e6);
-            if (scalar > 0) std::printf("%.0fx the scalar one (%.1f us)", scape / scalar, scalar * 1e6);
-            std::printf(" (target >= 500x)\n");
+            std::printf("  %s (%.0f us) vs the runtime on its bake: %.0fx the fastest kernel set (%.2f us)", n, scape * 1e6, scape / fast, fast * 1e6);
+            if (scalar > 0) std::printf(", %.0fx the scalar one (%.1f us)", scape / scalar, scalar * 1e6);
+            std::printf(" (target >= 500x)");
+            if (nine > 0) std::printf("; %.0fx the fastest set on 9 bases (%.2f us)", scape / nine, nine * 1e6);
+            std::printf("\n");
         }
     };
     targets(rep.rows, "kernel medians");

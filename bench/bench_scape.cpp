@@ -219,7 +219,9 @@ void BM_ScapeReconstruct(benchmark::State& st) {
 }
 
 // The runtime on the same character's bake: weights from its table, then every vertex's
-// position (rest + delta) into a float buffer, for one kernel set (auto: the fastest the CPU has).
+// position (rest + delta) into a float buffer, for one kernel set (auto: the fastest the CPU has)
+// and all bases (bases:0) or the first few: what a bake with that many bases costs per frame on
+// the same moving vertices (a level-of-detail prefix, evaluated as a smaller bake would be).
 void BM_ScapeRuntime(benchmark::State& st) {
     Scape* s = scape(st);
     if (!s) return;
@@ -228,12 +230,13 @@ void BM_ScapeRuntime(benchmark::State& st) {
         st.SkipWithError("kernel set not supported on this CPU/build");
         return;
     }
-    st.SetLabel(pn_isa_name(pn_active_isa()));
     const uint32_t N = pn_baked_vertex_count(&s->baked), M = pn_baked_basis_count(&s->baked);
+    const uint32_t k = st.range(1) > 0 ? std::min<uint32_t>((uint32_t)st.range(1), M) : M;
+    st.SetLabel(std::string(pn_isa_name(pn_active_isa())) + ", " + std::to_string(k) + " of " + std::to_string(M) + " bases");
     std::vector<float> w(M), out(size_t(N) * 3);
     for (auto _ : st) {
         pn_weights(&s->baked, kS, kV, w.data(), M);
-        pn_eval_job job{&s->baked, w.data(), M, 0, s->rest.data(), 12, out.data(), 12, N};
+        pn_eval_job job{&s->baked, w.data(), k, 0, s->rest.data(), 12, out.data(), 12, N};
         pn_evaluate(&job);
         benchmark::DoNotOptimize(out.data());
         benchmark::ClobberMemory();
@@ -246,6 +249,12 @@ double fastest(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::mi
 BENCHMARK(BM_ScapeReconstruct)->Unit(benchmark::kMicrosecond)->ComputeStatistics("fastest", fastest);
 BENCHMARK(BM_ScapeFrame)->Unit(benchmark::kMicrosecond)->ComputeStatistics("fastest", fastest);
 BENCHMARK(BM_ScapeStep)->ArgName("step")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->ComputeStatistics("fastest", fastest);
-BENCHMARK(BM_ScapeRuntime)->ArgName("isa")->Arg(PN_ISA_AUTO)->Arg(PN_ISA_SCALAR)->Unit(benchmark::kMicrosecond)->ComputeStatistics("fastest", fastest);
+BENCHMARK(BM_ScapeRuntime)
+    ->ArgNames({"isa", "bases"})
+    ->Args({PN_ISA_AUTO, 0})
+    ->Args({PN_ISA_SCALAR, 0})
+    ->Args({PN_ISA_AUTO, 9})  // the bake compressed to about 8-10 bases (work in progress)
+    ->Unit(benchmark::kMicrosecond)
+    ->ComputeStatistics("fastest", fastest);
 
 }  // namespace
