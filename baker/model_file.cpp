@@ -249,7 +249,7 @@ Status read_model(std::span<const uint8_t> bytes, const std::string& name, Learn
         uint64_t size = 0;
         p = (const uint8_t*)pn_container_section(&c, PN_SECTION_SHAPE_BASES_PACKED, &size);
         if (!p) return Status::error(name + ": missing section GBPK (version 2 stores the components packed)");
-        if (Status s = unpack_components({p, size}, M, F, name, m); !s) return s;
+        if (Status s = unpack_components({p, static_cast<size_t>(size)}, M, F, name, m); !s) return s;
     }
     if (Status s = rd.take(PN_SECTION_SHAPE_STATS, "GSTA", M * sizeof(pn_model_component), p); !s) return s;
     m.components.resize(M);

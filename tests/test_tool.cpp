@@ -192,7 +192,7 @@ TEST_CASE("pneuma-bake bad options: exit status 2 and a message naming the optio
         {"bake --model m.pnml --character c.obj --out o.pnb --k 0", {"--k: 0 is below 1"}},
         {"bake --model m.pnml --character c.obj --out o.pnb --unit-scale abc", {"--unit-scale: abc is not a number"}},
         {"bake --model m.pnml --character c.obj --out o.pnb --path sideways", {"--path: sideways not in {auto,exact,transfer}"}},
-        {"bake --model m.pnml --character c.obj --out o.pnb --up up", {"--up: up not in {auto,+x,-x,+y,-y,+z,-z}"}},
+        {"bake --model m.pnml --character c.obj --out o.pnb --up up", {"--up: up not in {auto,+x,-x,+y,-y,+z,-z,x,y,z}"}},
         {"learn corpus --out m.pnml --components 0", {"--components: 0 is outside [1, 1024]"}},
         {"render --out d --height 50", {"--height: 50 is outside [200, 4000]"}},
         {"synth --out d --seed -1", {"--seed: -1 is below 0"}},
@@ -216,6 +216,10 @@ TEST_CASE("pneuma-bake bad options: exit status 2 and a message naming the optio
     const Run axis = run("bake --up -y --forward -z --character c.obj --out o.pnb");
     CHECK(axis.code == 2);
     CHECK(axis.out.find("--model is required") != std::string::npos);
+    // A bare axis is its positive direction: --up z is accepted (as +z).
+    const Run bare = run("bake --up z --forward x --character c.obj --out o.pnb");
+    CHECK(bare.code == 2);
+    CHECK(bare.out.find("--model is required") != std::string::npos);
 }
 
 // ---- The glTF check the tests run on every GLB they write -----------------------------------

@@ -77,7 +77,9 @@ Runner cmd_bake(CLI::App& app) {
         ->type_name("map.json")->group(frame);
     const std::vector<std::pair<std::string, baker::Axis>> axes = {
         {"auto", baker::Axis::Auto}, {"+x", baker::Axis::PosX}, {"-x", baker::Axis::NegX}, {"+y", baker::Axis::PosY},
-        {"-y", baker::Axis::NegY},   {"+z", baker::Axis::PosZ}, {"-z", baker::Axis::NegZ}};
+        {"-y", baker::Axis::NegY},   {"+z", baker::Axis::PosZ}, {"-z", baker::Axis::NegZ},
+        // A bare axis name means its positive direction (--up z is --up +z).
+        {"x", baker::Axis::PosX},    {"y", baker::Axis::PosY},  {"z", baker::Axis::PosZ}};
     add_choice(app, "--up", a->io.up, axes, "the file's up axis (auto: the format's +y, or the skeleton's hips -> head)")->group(frame);
     add_choice(app, "--forward", a->io.forward, axes, "the axis the character faces (auto: +z, or from the skeleton)")->group(frame);
     app.add_option("--unit-scale", a->io.unit_scale, "metres per file unit, e.g. 0.01 for centimetres (auto: 1 when the height "
