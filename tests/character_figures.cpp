@@ -276,8 +276,6 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
     for (float& v : metric) v = (float)(v * m.metres_per_unit);
     const std::vector<uint8_t> outside_mask = farther_than(metric, torso_mask, 0.03 * m.H);
     // Torso span: the bake's labelled chest and stomach, bottom to top.
-    const double span_lo = reg.torso_low * m.H, span_hi = reg.torso_high * m.H;
-    f.torso_span = reg.torso_high - reg.torso_low;
     for (int type = 0; type < 2; ++type) {
         std::vector<double> len = lengths(file_delta(type ? 0.f : 1.f, vtop));
         for (double& x : len) x *= m.metres_per_unit * 1e3;
@@ -293,7 +291,10 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
             }
         }
         const double c = wsum > 0 ? hsum / wsum : 0;
-        (type ? f.stomach_centroid : f.chest_centroid) = span_hi > span_lo ? (c - span_lo) / (span_hi - span_lo) : 0;
+        // The measure: the displacement-weighted height as a fraction of the body's
+        // height (the character scaled to the template's height), from the tests' own heights,
+        // independent of the bake's labels.
+        (type ? f.stomach_centroid : f.chest_centroid) = c / m.H;
         if (type == 0) {
             f.legs_p95_mm = quantile(len, legs, 0.95);
             f.torso_max_mm = torso;
@@ -358,7 +359,7 @@ CharacterFigures measure_template(const BreathingModelView& model, const BakeOpt
 std::string figures_table(const std::vector<CharacterFigures>& rows) {
     std::string s =
         "| character | path | rest volume | ΔV at v = 1 / 2 / 3 L | volume error | chest share error | head, hands, feet | "
-        "legs p95 | torso max | outside torso / torso max | centroid chest / stomach | fitted proxy volume | report claims | "
+        "legs p95 | torso max | outside torso / torso max | centroid chest / stomach (of H) | fitted proxy volume | report claims | "
         "calibration scale | bake |\n"
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     char b[1024];

@@ -25,10 +25,9 @@ struct CharacterFigures {
     double legs_p95_mm = 0;       // legs below the crotch, above 10% of the height
     double torso_max_mm = 0;      // the bake's torso class
     double outside_ratio = 0;     // max over the other classes beyond 3% of the height from the torso / torso max
-    // |delta|-weighted height of the motion within the labelled torso (0 its bottom, 1 its top),
-    // chest breathing (s = 1) and stomach breathing (s = 0).
+    // |delta|-weighted height of the motion as a fraction of the body's height (0 the soles,
+    // 1 the top of the head), chest breathing (s = 1) and stomach breathing (s = 0).
     double chest_centroid = 0, stomach_centroid = 0;
-    double torso_span = 0;        // the labelled torso's height / body height
     double proxy_volume_l = 0;    // the fitted template's rest volume (0: exact path)
     // The bake's chest / stomach labels: rest volume ratio (1 by the definition) and how far the
     // highest stomach triangle lies above the lowest chest triangle (fraction of the height).

@@ -100,8 +100,8 @@ void check_targets(const pneuma::test::CharacterFigures& f, bool strict_locality
     if (!strict_locality) return;
     CHECK(f.outside_ratio <= kOutside);
     const auto& t = template_figures();
-    CHECK(std::fabs(f.chest_centroid - t.chest_centroid) * f.torso_span <= kCentroid);
-    CHECK(std::fabs(f.stomach_centroid - t.stomach_centroid) * f.torso_span <= kCentroid);
+    CHECK(std::fabs(f.chest_centroid - t.chest_centroid) <= kCentroid);
+    CHECK(std::fabs(f.stomach_centroid - t.stomach_centroid) <= kCentroid);
 }
 
 void run(const std::string& name, bool strict_locality = true) {

@@ -23,8 +23,9 @@ namespace pneuma::baker::bake {
 namespace {
 
 // Below this many torso vertices a character is too coarse for breathing to take its shape
-// (RiggedFigure's box torso has a few dozen; CesiumMan's about 500).
-constexpr size_t kCoarseTorsoVertices = 150;
+// (RiggedFigure's box torso has 26; CesiumMan's 140 to 500, depending on how much of it the
+// model's template labels torso: a small test template labels less).
+constexpr size_t kCoarseTorsoVertices = 100;
 // A body whose openings' caps would cover more than this share of its surface is not closed
 // (a neck opening is about 0.6% of a body's area, the two wrists and a waist cut about 1.5%).
 constexpr double kMaxCapShare = 0.03;
