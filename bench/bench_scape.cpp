@@ -73,16 +73,12 @@ struct Scape {
             return;
         }
         // The same hold as the bake's exact path and learned_view.cpp (BakeOptions::hold_extremities):
-        // vertices of head, hand and foot triangles are still, the rest are unknowns. Fewer
-        // unknowns than BreathScape's own system (anchored at the feet only), so the cheaper solve.
-        // Should the bake hold other vertices, competitor_error_mm says so and the cases stop.
+        // the parts breathing leaves still (head, hands and forearms, feet, legs below the crotch:
+        // held_template_vertices) are held, the rest are unknowns. Fewer unknowns than
+        // BreathScape's own system, so the cheaper solve. Should the bake hold other vertices,
+        // competitor_error_mm says so and the cases stop.
         const TemplateMesh& m = model.mesh;
-        std::vector<uint8_t> still(m.vertex_count(), 0);
-        for (size_t t = 0; t < m.triangle_count(); ++t) {
-            const BodyClass c = body_class_of_part(m.part_names[m.part[t]]);
-            if (c == BodyClass::Head || c == BodyClass::Hand || c == BodyClass::Foot)
-                for (int k = 0; k < 3; ++k) still[m.triangles[t * 3 + k]] = 1;
-        }
+        const std::vector<uint8_t> still = held_template_vertices(m.vertices, m.triangles, m.part, m.part_names);
         std::vector<uint32_t> fixed;
         for (uint32_t v = 0; v < still.size(); ++v)
             if (still[v]) fixed.push_back(v);

@@ -72,7 +72,14 @@ fi
 if want bench; then
   step "benchmark smoke run (numbers: scripts/bench.sh)"
   # BM_Scape: BreathSCAPE against the runtime on the default model's bake (about 4 s, mostly the bake).
-  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8|BM_Scape' >/dev/null
+  # A case that stops with an error (SkipWithError: BreathSCAPE no longer reproducing the bake, a
+  # missing model) fails the stage: Google Benchmark itself exits 0 then
+  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8|BM_Scape' \
+    --benchmark_color=false > build/bench_smoke.txt
+  # (a kernel set this CPU lacks is a skip, not a failure).
+  if grep "ERROR OCCURRED" build/bench_smoke.txt | grep -v "not supported on this CPU"; then
+    echo "FAIL: a benchmark case stopped with an error"; exit 1
+  fi
 fi
 if want fuzz; then
   step "fuzzing: every libFuzzer harness for 60 s, two at a time (clang, ASan + UBSan; docs/reliability.md)"
