@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 JOBS=${JOBS:-2}
 bash scripts/install-deps.sh --cross
 
-step() { printf '\n==== %s ====\n' "$*"; }
+step() { printf '\n==== %s (at %d s) ====\n' "$*" "$SECONDS"; }
 want() { [ -z "${STAGES:-}" ] || [[ " $STAGES " == *" $1 "* ]]; }
 
 if want build; then
@@ -89,3 +89,4 @@ if want suite; then
   step "full suite (Release)"
   (cd build && ctest -j"$JOBS" --output-on-failure)
 fi
+echo "scripts/test.sh: done after $SECONDS s"
