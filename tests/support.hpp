@@ -24,8 +24,9 @@ struct Asset {
 };
 
 // A raw asset with exactly `affected` random moving vertices out of `vertices`, random bases
-// (every chosen vertex above the sparsity tolerance), optional normal bases, a random
-// linear-in-v table; rest positions 0.5 m, or random in 0.5..1.3 m with random_rest.
+// whose magnitudes differ from basis to basis (up to 10 mm, down to 0.1 mm: every chosen vertex
+// nonzero), optional normal bases, a random linear-in-v table; rest positions 0.5 m, or random
+// per vertex and coordinate in 0.5..1.3 m with random_rest.
 inline bool make_random_asset(Asset& a, uint32_t vertices, uint32_t affected, uint32_t bases, uint32_t storage, uint32_t seed,
                          bool normals = true, bool random_rest = false) {
     std::mt19937 rng(seed);
@@ -39,11 +40,13 @@ inline bool make_random_asset(Asset& a, uint32_t vertices, uint32_t affected, ui
     idx.resize(affected);
     r.bases.assign(bases, std::vector<float>(size_t(vertices) * 3, 0.f));
     if (normals) r.normal_bases.assign(bases, std::vector<float>(size_t(vertices) * 3, 0.f));
+    constexpr float kMagnitude[] = {1.f, 0.3f, 0.05f, 0.6f, 0.01f, 0.15f};  // of each basis, repeating
     for (uint32_t m = 0; m < bases; ++m)
         for (uint32_t v : idx)
             for (int c = 0; c < 3; ++c) {
-                float x = u(rng);
-                if (std::fabs(x) < 1e-3f) x = 1e-3f;
+                const float f = kMagnitude[m % 6];
+                float x = f * u(rng);
+                if (std::fabs(x) < 1e-3f * f) x = 1e-3f * f;
                 r.bases[m][size_t(v) * 3 + c] = x;
                 if (normals) r.normal_bases[m][size_t(v) * 3 + c] = 10.f * u(rng);
             }
