@@ -23,23 +23,28 @@ TEST_CASE("per-frame calls allocate nothing") {
         if (pn_set_isa(isa) != PN_OK) continue;  // not in this build or not on this CPU
         const std::string isa_name = pn_isa_name(isa);
         CAPTURE(isa_name);
+        // Every call must succeed: a call that fails its validation returns before the work
+        // and would allocate nothing trivially. Failures are counted, not CHECKed, inside the
+        // scope (doctest's assertions allocate).
+        int failures = 0;
         AllocationScope scope;
         for (int frame = 0; frame < 10; ++frame) {
-            pn_weights(&a.baked, 0.4f, 0.1f * frame, w.data(), M);
+            failures += pn_weights(&a.baked, 0.4f, 0.1f * frame, w.data(), M) != PN_OK;
             pn_eval_job job{&a.baked, w.data(), M, 0, a.rest.data(), 12, out.data(), 12, N};
-            pn_evaluate(&job);
+            failures += pn_evaluate(&job) != PN_OK;
             job.flags = PN_EVAL_NORMALS;
-            pn_evaluate(&job);
-            pn_evaluate_sparse(&a.baked, w.data(), M / 2, 0, sparse.data(), 12, A);
-            pn_pose(&a.baked, 0.4f, 0.1f * frame, 0.5f, 1.f, q.data(), J);
-            pn_collapse(&a.baked, 0.4f, M, ca.data(), cb.data(), A);
-            pn_evaluate_collapsed(ca.data(), cb.data(), 0.3f, sparse.data(), sparse.size());
-            pn_evaluate_batch(&a.baked, ws.data(), M, M, 64, batch.data(), 12, size_t(A) * 12);
-            pn_evaluate_batch_dense(&a.baked, ws.data(), M, M, 8, nullptr, 0, batch_dense.data(), 12, size_t(N) * 12);
+            failures += pn_evaluate(&job) != PN_OK;
+            failures += pn_evaluate_sparse(&a.baked, w.data(), M / 2, 0, sparse.data(), 12, A) != PN_OK;
+            failures += pn_pose(&a.baked, 0.4f, 0.1f * frame, 0.5f, 1.f, q.data(), J) != PN_OK;
+            failures += pn_collapse(&a.baked, 0.4f, M, ca.data(), cb.data(), A) != PN_OK;
+            pn_evaluate_collapsed(ca.data(), cb.data(), 0.3f, sparse.data(), sparse.size());  // returns nothing
+            failures += pn_evaluate_batch(&a.baked, ws.data(), M, M, 64, batch.data(), 12, size_t(A) * 12) != PN_OK;
+            failures += pn_evaluate_batch_dense(&a.baked, ws.data(), M, M, 8, nullptr, 0, batch_dense.data(), 12, size_t(N) * 12) != PN_OK;
             pn_baked ignored;
-            pn_baked_load(a.bytes.data(), a.bytes.size(), &ignored);  // loading is in place too
+            failures += pn_baked_load(a.bytes.data(), a.bytes.size(), &ignored) != PN_OK;  // loading is in place too
         }
         CHECK(scope.stop() == 0);
+        CHECK(failures == 0);
     }
     pn_set_isa(PN_ISA_AUTO);
     {  // the collapse of a bicubic table (least-squares fit over v) allocates nothing either

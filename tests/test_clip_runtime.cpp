@@ -430,16 +430,19 @@ TEST_CASE("loading, sampling and NPC playback allocate nothing") {
     pn_breath_event ev[16];
     pn_breath_output out;
     double sink = 0;
+    // Every call must succeed (one that fails its validation would allocate nothing trivially);
+    // failures are counted inside the scope and checked after it.
+    int failures = 0;
     AllocationScope scope;
     pn_clip loaded;
-    CHECK(pn_clip_load(a.bytes.data(), a.bytes.size(), &loaded) == PN_OK);
+    failures += pn_clip_load(a.bytes.data(), a.bytes.size(), &loaded) != PN_OK;
     for (int f = 0; f < 3000; ++f) {
         for (uint32_t i = 0; i < 8; ++i) {
             pn_breath_npc& n = npcs[i];
-            if (f == 100 + (int)i * 10) pn_breath_npc_play_clip(&n, i % 2 ? &a.clip : &b.clip, 0.7f * i, 0.5f, 1);
-            if (f == 1500 + (int)i) pn_breath_npc_play_procedural(&n, 1.f);
+            if (f == 100 + (int)i * 10) failures += pn_breath_npc_play_clip(&n, i % 2 ? &a.clip : &b.clip, 0.7f * i, 0.5f, 1) != PN_OK;
+            if (f == 1500 + (int)i) failures += pn_breath_npc_play_procedural(&n, 1.f) != PN_OK;
             if (f == 2000) pn_breath_npc_seek(&n, 3.f);
-            pn_breath_npc_update(&n, &params[i % 3], 1 / 60.f, &out, ev, 16);
+            failures += pn_breath_npc_update(&n, &params[i % 3], 1 / 60.f, &out, ev, 16) != PN_OK;
             sink += out.v;
         }
         float v, s;
@@ -451,6 +454,7 @@ TEST_CASE("loading, sampling and NPC playback allocate nothing") {
     const long allocations = scope.stop();
     CHECK(std::isfinite(sink));
     CHECK(allocations == 0);
+    CHECK(failures == 0);
     if (!malloc_hooks_active()) MESSAGE("malloc hooks inactive (sanitizer build): only operator new counted");
 }
 
