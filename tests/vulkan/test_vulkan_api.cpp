@@ -4,6 +4,7 @@
 #include <malloc.h>
 
 #include <atomic>
+#include <cstring>
 
 #include "../alloc_counter.hpp"
 #include "vk_support.hpp"
@@ -63,12 +64,70 @@ struct CountingDevice {
     VkPhysicalDeviceMemoryProperties mp{};
 };
 
+// The Vulkan implementation's share of the process-wide count: the SDK's loader entry point is
+// wrapped (pn_vk_context_desc::get_instance_proc_addr) so that every vkCmd* function the SDK
+// records with counts the allocations made inside the driver while it runs. lavapipe, the CI
+// device, records commands into heap-allocated lists, so vkCmd* calls allocate there; what the
+// SDK's own code allocates is the process-wide count minus that.
+std::atomic<long> g_driver_allocations{0};
+PFN_vkGetInstanceProcAddr g_real_gipa = nullptr;
+PFN_vkGetDeviceProcAddr g_real_gdpa = nullptr;
+
+template <int I, class F>
+struct DriverHook;
+template <int I, class... A>
+struct DriverHook<I, void(VKAPI_PTR*)(A...)> {
+    static inline void(VKAPI_PTR* real)(A...) = nullptr;
+    static void VKAPI_CALL call(A... a) {
+        const long before = pneuma_test::g_allocations.load();
+        real(a...);
+        g_driver_allocations += pneuma_test::g_allocations.load() - before;
+    }
+};
+
+#define PN_DRIVER_HOOK(fn, i)                                    \
+    if (std::strcmp(name, #fn) == 0) {                           \
+        DriverHook<i, PFN_##fn>::real = (PFN_##fn)f;             \
+        return (PFN_vkVoidFunction)&DriverHook<i, PFN_##fn>::call; \
+    }
+
+PFN_vkVoidFunction VKAPI_CALL hooked_device_proc(VkDevice device, const char* name) {
+    const PFN_vkVoidFunction f = g_real_gdpa(device, name);
+    if (!f) return f;
+    PN_DRIVER_HOOK(vkCmdPipelineBarrier, 0)
+    PN_DRIVER_HOOK(vkCmdBindPipeline, 1)
+    PN_DRIVER_HOOK(vkCmdBindDescriptorSets, 2)
+    PN_DRIVER_HOOK(vkCmdPushConstants, 3)
+    PN_DRIVER_HOOK(vkCmdDispatch, 4)
+    PN_DRIVER_HOOK(vkCmdUpdateBuffer, 5)
+    PN_DRIVER_HOOK(vkCmdCopyBuffer, 6)
+    PN_DRIVER_HOOK(vkCmdFillBuffer, 7)
+    return f;
+}
+#undef PN_DRIVER_HOOK
+
+PFN_vkVoidFunction VKAPI_CALL hooked_instance_proc(VkInstance instance, const char* name) {
+    const PFN_vkVoidFunction f = g_real_gipa(instance, name);
+    if (f && std::strcmp(name, "vkGetDeviceProcAddr") == 0) {
+        g_real_gdpa = (PFN_vkGetDeviceProcAddr)f;
+        return (PFN_vkVoidFunction)&hooked_device_proc;
+    }
+    return f;
+}
+
 }  // namespace
 
 TEST_CASE("vulkan: frames change only the weights and per-frame calls allocate no host memory") {
     CountingHost host;
     Gpu g;
+    // The context loads Vulkan through hooked_instance_proc: the loader's entry point, which the
+    // standalone device loaded into volk's pointer (the library's, renamed by pn_volk.h).
+    g.wrap_loader = [](PFN_vkGetInstanceProcAddr real) {
+        if (real != &hooked_instance_proc) g_real_gipa = real;
+        return &hooked_instance_proc;
+    };
     if (!g.open(0, &host.cb)) return;
+    REQUIRE(bool(g_real_gipa));
     Asset a;
     pneuma::baker::SyntheticAssetOptions o;
     o.vertex_count = 2000;
@@ -96,7 +155,8 @@ TEST_CASE("vulkan: frames change only the weights and per-frame calls allocate n
     float* w = pn_vk_batch_weights(batch);
     REQUIRE(w != nullptr);
 
-    long per_frame_sdk = 0, per_frame_any = 0;
+    long per_frame_sdk = 0, per_frame_any = 0, per_frame_driver = 0, write_any = 0, write_driver = 0;
+    int failures = 0;
     for (int frame = 0; frame < 4; ++frame) {
         Eval e;
         e.rest = true;
@@ -111,10 +171,22 @@ TEST_CASE("vulkan: frames change only the weights and per-frame calls allocate n
         if (frame == 0) REQUIRE(pn_vk_cmd_upload_model(model, cmd) == PN_VK_OK);
         const pn_vk_sync sync{VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT, VK_PIPELINE_STAGE_HOST_BIT,
                               VK_ACCESS_HOST_READ_BIT};
-        const long sdk0 = host.total.load();
-        pneuma_test::AllocationScope scope;
-        REQUIRE(pn_vk_cmd_evaluate(batch, cmd, npcs, e.k, &sync) == PN_VK_OK);
-        per_frame_any += scope.stop();
+        if (frame == 2) {  // the other per-frame path: the same weights again, through vkCmdUpdateBuffer
+            const long sdk0 = host.total.load(), driver0 = g_driver_allocations.load();
+            pneuma_test::AllocationScope scope;
+            failures += pn_vk_batch_weights(batch) != w;
+            failures += pn_vk_cmd_write_weights(batch, cmd, e.weights.data(), npcs) != PN_VK_OK;
+            write_any += scope.stop();
+            write_driver += g_driver_allocations.load() - driver0;
+            per_frame_sdk += host.total.load() - sdk0;
+        }
+        const long sdk0 = host.total.load(), driver0 = g_driver_allocations.load();
+        {
+            pneuma_test::AllocationScope scope;
+            failures += pn_vk_cmd_evaluate(batch, cmd, npcs, e.k, &sync) != PN_VK_OK;
+            per_frame_any += scope.stop();
+        }
+        per_frame_driver += g_driver_allocations.load() - driver0;
         per_frame_sdk += host.total.load() - sdk0;
         g.submit();
         if (frame == 0) pn_vk_model_release_staging(model);
@@ -122,9 +194,15 @@ TEST_CASE("vulkan: frames change only the weights and per-frame calls allocate n
         gpu.resize(out_floats(a.baked, e), kSentinel);
         CHECK(max_diff(gpu, cpu_eval(a, e)) <= kBound);
     }
+    CHECK(failures == 0);
     CHECK(per_frame_sdk == 0);
-    MESSAGE("heap allocations anywhere in the process (driver included) during 4 pn_vk_cmd_evaluate calls: "
-            << per_frame_any << std::string(pneuma_test::malloc_hooks_active() ? "" : " (malloc hooks inactive)"));
+    MESSAGE("heap allocations anywhere in the process during 4 pn_vk_cmd_evaluate calls: " << per_frame_any << ", of them inside the "
+            << "Vulkan implementation's vkCmd* functions: " << per_frame_driver << "; during pn_vk_cmd_write_weights: " << write_any
+            << " (" << write_driver << " in the driver)" << std::string(pneuma_test::malloc_hooks_active() ? "" : " (malloc hooks inactive)"));
+    // Process-wide: every heap allocation during the per-frame calls happens inside a Vulkan
+    // command the SDK records (the driver's); the SDK's own code allocates none.
+    CHECK(per_frame_any - per_frame_driver == 0);
+    CHECK(write_any - write_driver == 0);
     pn_vk_batch_destroy(batch);
     pn_vk_buffer_destroy(g.ctx, &out);
     pn_vk_buffer_destroy(g.ctx, &rest);

@@ -64,6 +64,9 @@ struct Gpu {
     pn_vk_context* ctx = nullptr;
     Messages messages;
     bool validation = env_set("PNEUMA_VK_VALIDATION");
+    // Optional: replaces the loader entry point the context loads Vulkan through (given the
+    // one it would use), to interpose on the functions it calls.
+    PFN_vkGetInstanceProcAddr (*wrap_loader)(PFN_vkGetInstanceProcAddr) = nullptr;
 
     // Returns false (and says why) when no Vulkan implementation exists; the caller returns.
     // PNEUMA_VK_REQUIRE=1 (set by CTest where lavapipe is installed) or CI=true (where a skip is
@@ -89,6 +92,7 @@ struct Gpu {
         pn_vk_standalone_context_desc(sa, &cd);
         cd.max_storage_range = max_storage_range;
         cd.host_allocator = host;
+        if (wrap_loader) cd.get_instance_proc_addr = wrap_loader(cd.get_instance_proc_addr ? cd.get_instance_proc_addr : vkGetInstanceProcAddr);
         const pn_vk_result rc = pn_vk_context_create(&cd, &ctx);
         REQUIRE_MESSAGE(rc == PN_VK_OK, pn_vk_result_message(rc));
         return true;
