@@ -77,13 +77,15 @@ if(PNEUMA_BUILD_BAKER)
   target_link_libraries(pneuma_make_corpus PRIVATE pneuma_corpus_fixture)
 
   # Reader limits and fuzzer regressions (tests/fuzz), huge and absurd inputs, partly unreadable
-  # corpora (--skip-bad), and the kill test (bake and learn killed at random points: old file or
-  # new one, never a partial one); docs/reliability.md. Small and fast.
+  # corpora (--skip-bad), and the kill test (every command that writes files killed at random
+  # points: old file or new one, never a partial one); docs/reliability.md. Small and fast.
   add_executable(pneuma_input_tests main.cpp test_input_limits.cpp test_reliability.cpp)
   target_link_libraries(pneuma_input_tests PRIVATE pneuma_corpus_fixture nlohmann_json::nlohmann_json doctest::doctest)
   target_compile_definitions(pneuma_input_tests PRIVATE PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator})
   add_dependencies(pneuma_input_tests pneuma-bake)
-  doctest_discover_tests(pneuma_input_tests TEST_PREFIX "input: ")
+  # synth, render and demo under the kill test read the body tests' template cache.
+  doctest_discover_tests(pneuma_input_tests TEST_PREFIX "input: " PROPERTIES
+    ENVIRONMENT "PNEUMA_TEMPLATE_CACHE=${_template_cache}" FIXTURES_REQUIRED body_template)
 endif()
 
 # Every public header compiles on its own (C headers as C and as C++).

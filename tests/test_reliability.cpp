@@ -1,7 +1,7 @@
 // Issue 9 parts 3 and 4 (docs/reliability.md): no data loss and bounded resources.
-//  - The kill test: `pneuma-bake bake` and `pneuma-bake learn` run as child processes and are
-//    killed (SIGKILL) at seeded random points spanning the run, and right when a temporary
-//    file appears (during a write). Every output path then holds the old file, byte for byte, or
+//  - The kill test: every command that writes files (learn, bake, clip, preview, render, synth,
+//    demo) runs as a child process and is killed (SIGKILL) at seeded random points spanning the
+//    run, and right when a temporary file appears (during a write). Every output path then holds the old file, byte for byte, or
 //    a complete new one; temporary files left behind are only the writer's own uniquely named
 //    `NAME.tmp-XXXXXX`, which no later run reads or trips on.
 //  - Output directories are never wiped: an unrelated file beside the outputs survives.
@@ -40,6 +40,7 @@
 #include "pneuma/baker/mesh_import.hpp"
 #include "pneuma/baker/mesh_io.hpp"
 #include "pneuma/baker/model_file.hpp"
+#include "pneuma/clip.h"
 #include "pneuma/pneuma.h"
 #include "temp_dir.hpp"
 
@@ -182,6 +183,19 @@ std::string incomplete_reason(const std::string& name, const std::string& bytes)
         const Status s = read_model(std::span<const uint8_t>((const uint8_t*)bytes.data(), bytes.size()), name, m);
         return s ? "" : s.message();
     }
+    if (ends_with(name, ".pnc")) {
+        AlignedBytes b(bytes.data(), bytes.size());
+        pn_clip clip;
+        return pn_clip_load(b.data(), b.size(), &clip) == PN_OK ? "" : "pn_clip_load fails";
+    }
+    if (ends_with(name, ".ply")) {
+        const std::string path = (fs::temp_directory_path() / ("pneuma_kill_check_" + std::to_string(::getpid()) + ".ply")).string();
+        put(path, bytes);
+        PlyMesh m;
+        const Status s = read_ply(path, m);
+        fs::remove(path);
+        return s ? "" : s.message();
+    }
     if (ends_with(name, ".json")) return nlohmann::json::accept(bytes) ? "" : "not complete JSON";
     if (ends_with(name, ".svg")) return contains(bytes.substr(bytes.size() > 16 ? bytes.size() - 16 : 0), "</svg>") ? "" : "no </svg>";
     if (ends_with(name, ".png")) {
@@ -217,6 +231,7 @@ void kill_test(const std::string& what, const fs::path& dir, const std::vector<s
         CHECK_MESSAGE(!is_temporary(name), name);
     }
     for (const std::string& e : exact) {
+        CAPTURE(e);
         REQUIRE(fresh.count(e));
         REQUIRE(old.count(e));
         REQUIRE_MESSAGE(old.at(e) != fresh.at(e), (e + ": the old file must differ from the new one for the test to mean something"));
@@ -353,6 +368,177 @@ TEST_CASE("kill test: pneuma-bake bake killed at random points leaves the old as
     REQUIRE_MESSAGE(first.exit.code == 0, first.out);
     kill_test("bake", out, args(t / "deep.csv", "0.05"), {"body.pnb", "body.glb"}, 16, 4);
     pneuma_test::check_gltf_valid({(out / "body.glb").string()});  // what the last, unkilled run wrote
+}
+
+namespace {
+
+// synth, render and demo build the default body template (about 10 s) unless it is cached:
+// CTest gives the body tests' cache (PNEUMA_TEMPLATE_CACHE); run alone, the first run of the
+// process writes one into a scratch directory kept until exit.
+void use_template_cache() {
+    const char* c = std::getenv("PNEUMA_TEMPLATE_CACHE");
+    if (c && *c) return;
+    static TempDir cache_dir("pneuma-template-cache");
+    ::setenv("PNEUMA_TEMPLATE_CACHE", (cache_dir / "template.cache").c_str(), 1);
+}
+
+// A flow recording (L/min, inspiration negative) of `seconds` at 100 Hz, one breath every
+// `period` seconds of tidal volume `tidal` litres.
+std::string flow_csv(double seconds, double period, double tidal) {
+    std::string s = "time,flow (L/min)\n";
+    char line[64];
+    for (int k = 0; k <= int(seconds * 100); ++k) {
+        const double t = k / 100.0, ph = std::fmod(t, period) / period;
+        double q = 0;  // L/s
+        if (ph < 0.4) q = tidal * M_PI / (2 * 0.4 * period) * std::sin(M_PI * ph / 0.4);
+        else if (ph < 0.85) {
+            const double u = (ph - 0.4) / 0.45, k5 = 5.0;
+            q = -tidal * k5 / (0.45 * period) * std::exp(-k5 * u) / (1 - std::exp(-k5)) * (1 - std::exp(-20 * u));
+        }
+        std::snprintf(line, sizeof line, "%.2f,%.5f\n", t, -60.0 * q);
+        s += line;
+    }
+    return s;
+}
+
+}  // namespace
+
+TEST_CASE("kill test: pneuma-bake clip killed at random points leaves the old clip or the new one and never a partial one") {
+    TempDir t;
+    put(t / "calm.csv", flow_csv(120, 5, 0.5));
+    put(t / "fast.csv", flow_csv(600, 3, 0.8));
+    const fs::path out = t.path / "out";
+    fs::create_directories(out);
+    put((out / "unrelated.txt").string(), "not Pneuma's\n");
+    const std::string clip = (out / "breath.pnc").string();
+    const Run first = run_tool({"clip", t / "calm.csv", "--out", clip, "--quiet"}, t / "first.log");
+    REQUIRE_MESSAGE(first.exit.code == 0, first.out);
+    kill_test("clip", out, {"clip", t / "fast.csv", "--out", clip, "--quiet"}, {"breath.pnc"}, 16, 4);
+}
+
+TEST_CASE("kill test: pneuma-bake preview killed at random points leaves the old character or the new one and never a partial one") {
+    TempDir t;
+    SyntheticModelOptions so;
+    so.segments = 24;
+    const BreathingModelView body = make_synthetic_model(so);
+    put(t / "body.obj", obj_of(body.vertices, body.triangles));
+    const Run baked = run_tool({"bake", "--model", "synthetic", "--character", t / "body.obj", "--out", t / "body.pnb", "--quiet"},
+                               t / "bake.log");
+    REQUIRE_MESSAGE(baked.exit.code == 0, baked.out);
+    const fs::path out = t.path / "out";
+    fs::create_directories(out);
+    put((out / "unrelated.txt").string(), "not Pneuma's\n");
+    auto args = [&](const char* s, const char* v) {
+        return std::vector<std::string>{"preview", "--asset", t / "body.pnb", "--character", t / "body.obj", "--out",
+                                        (out / "deep.glb").string(), "--s", s, "--v", v};
+    };
+    const Run first = run_tool(args("0.2", "0.3"), t / "first.log");  // the old output: another breath
+    REQUIRE_MESSAGE(first.exit.code == 0, first.out);
+    kill_test("preview", out, args("0.8", "1.2"), {"deep.glb"}, 16, 4);
+    pneuma_test::check_gltf_valid({(out / "deep.glb").string()});
+}
+
+TEST_CASE("kill test: pneuma-bake render killed at random points leaves the old pictures or new ones and never a partial one") {
+    use_template_cache();
+    TempDir t;
+    const fs::path out = t.path / "out";
+    fs::create_directories(out);
+    put((out / "unrelated.txt").string(), "not Pneuma's\n");
+    auto args = [&](const char* seed) {
+        return std::vector<std::string>{"render", "--out", out.string(), "--subjects", "2", "--height", "240", "--seed", seed, "--quiet"};
+    };
+    const Run first = run_tool(args("1"), t / "first.log");
+    REQUIRE_MESSAGE(first.exit.code == 0, first.out);
+    std::vector<std::string> pictures;
+    for (const auto& e : snapshot(out))
+        if (ends_with(e.first, ".png")) pictures.push_back(e.first);
+    REQUIRE(!pictures.empty());
+    // The line-up of other subjects differs; pictures that do not depend on the seed stay equal
+    // (either way each is the old file or the complete new one).
+    std::vector<std::string> exact;
+    {
+        TempDir other;
+        const Run r = run_tool({"render", "--out", other.path.string(), "--subjects", "2", "--height", "240", "--seed", "2", "--quiet"},
+                               t / "probe.log");
+        REQUIRE_MESSAGE(r.exit.code == 0, r.out);
+        for (const auto& e : snapshot(other.path))
+            if (slurp((out / e.first).string()) != e.second) exact.push_back(e.first);
+    }
+    REQUIRE(!exact.empty());
+    kill_test("render", out, args("2"), exact, 12, 3);
+}
+
+TEST_CASE("kill test: pneuma-bake demo killed at random points leaves the old outputs or new ones and never a partial one") {
+    use_template_cache();
+    TempDir t;
+    put(t / "flow.csv", flow_csv(30, 4, 0.6));
+    const fs::path out = t.path / "out";
+    fs::create_directories(out);
+    put((out / "unrelated.txt").string(), "not Pneuma's\n");
+    // The old outputs: a demo whose clip came from a recording; the runs under test make the
+    // procedural clip. A run takes 5-10 s (the default model baked onto two bodies; a model of
+    // the small fixture corpus is no humanoid the demo can bake), hence fewer kills than the
+    // other commands.
+    const Run first = run_tool({"demo", "--out", out.string(), "--recording", t / "flow.csv", "--quiet"}, t / "first.log");
+    REQUIRE_MESSAGE(first.exit.code == 0, first.out);
+    kill_test("demo", out, {"demo", "--out", out.string(), "--quiet"},
+              {"breath.pnc", "default_breathing.glb", "second_breathing.glb"}, 3, 2);  // the .pnb do not depend on the clip
+}
+
+TEST_CASE("kill test: pneuma-bake synth killed at random points leaves no corpus or the complete one, and a rerun writes it") {
+    use_template_cache();
+    TempDir t;
+    const fs::path out = t.path / "corpus";
+    const std::vector<std::string> args = {"synth", "--out", out.string(), "--subjects", "2", "--scans-per-trial", "2",
+                                           "--extremes", "1", "--quiet"};
+    const std::string log = t / "synth.log";
+    const Run ref = run_tool(args, log);
+    REQUIRE_MESSAGE(ref.exit.code == 0, ref.out);
+    const std::map<std::string, std::string> fresh = snapshot(out);
+    REQUIRE(fresh.count("manifest.json"));
+    for (const auto& e : fresh) CHECK_MESSAGE(incomplete_reason(e.first, e.second).empty(), e.first);
+    // synth writes into OUT.partial and renames it to OUT last: OUT is absent or complete.
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> when(0.0, 1.1 * ref.seconds);
+    constexpr int kKills = 12, kWriteKills = 3;
+    int killed = 0, caught_writing = 0, none = 0, complete = 0;
+    for (int k = 0; k < kKills + kWriteKills; ++k) {
+        fs::remove_all(out);
+        const bool at_write = k >= kKills;
+        CAPTURE(k);
+        const pid_t pid = spawn_tool(args, log);
+        if (!at_write) {
+            std::this_thread::sleep_for(std::chrono::duration<double>(when(rng)));
+        } else {
+            bool seen = false;
+            while (!seen) {
+                seen = has_temporary(t.path);
+                siginfo_t info{};
+                if (::waitid(P_PID, pid_t(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid != 0) break;
+            }
+            caught_writing += seen;
+        }
+        ::kill(pid, SIGKILL);
+        const Exit e = wait_child(pid);
+        killed += e.signal == SIGKILL;
+        if (e.signal != SIGKILL) CHECK_MESSAGE(e.code == 0, slurp(log));
+        if (!fs::exists(out)) {
+            ++none;
+            continue;
+        }
+        ++complete;
+        CHECK(snapshot(out) == fresh);  // every file, byte for byte
+    }
+    MESSAGE("synth: " << kKills + kWriteKills << " runs, " << killed << " killed (" << caught_writing << " while a temporary file existed), "
+                      << "no corpus left in " << none << ", the complete corpus in " << complete << "; reference run " << ref.seconds << " s");
+    CHECK(killed >= kKills / 4);
+    CHECK(caught_writing >= 1);
+    CHECK(none >= 1);
+    // A later run over the leftovers (OUT.partial of a killed run) succeeds and writes the same.
+    fs::remove_all(out);
+    const Run again = run_tool(args, log);
+    CHECK_MESSAGE(again.exit.code == 0, again.out);
+    CHECK(snapshot(out) == fresh);
 }
 
 TEST_CASE("output directories are never wiped: synth and learn and bake keep an unrelated file beside their outputs") {
