@@ -24,7 +24,7 @@ find_package(Threads REQUIRED)
 
 find_package(draco CONFIG REQUIRED)
 
-add_library(pneuma_baker STATIC baker.cpp clip_gltf.cpp
+add_library(pneuma_baker STATIC clip_gltf.cpp
   mesh.cpp remesh.cpp implicit_body.cpp body_template.cpp render.cpp shape_space.cpp breathing.cpp
   synth_corpus.cpp mesh_import.cpp gltf_mesh_read.cpp pictures.cpp
   shape_fitter.cpp breathscape.cpp learn.cpp training_report.cpp svg.cpp mesh_io.cpp corpus_dir.cpp

@@ -164,7 +164,6 @@ Status check_scene(const GltfScene& scene, const GltfExportOptions& options, con
     size_t T = 0;
     for (int bits : {options.draco_position_bits, options.draco_normal_bits, options.draco_texcoord_bits})
         if (bits < 0 || bits > 30) return Status::error(at + ": Draco quantization bits must be 0 (lossless) .. 30");
-    if (options.sparse_targets) return Status::error(at + ": sparse morph targets are not implemented yet");
     if (c.to_normalised.size() != size_t(N) * 9 || c.source_positions.size() != size_t(N) * 3 ||
         c.source_normals.size() != size_t(N) * 3)
         return Status::error(at + ": the character lacks its source (mesh-space) values");

@@ -71,7 +71,6 @@ struct GltfExportOptions {
     BreathingAnimationMode breathing_animation = BreathingAnimationMode::Separate;
     bool draco = false;          // KHR_draco_mesh_compression of attributes and indices
     int draco_position_bits = 16, draco_normal_bits = 10, draco_texcoord_bits = 12;  // 0 = lossless
-    bool sparse_targets = false; // morph targets as sparse accessors (only moving vertices)
     std::string generator = "pneuma-bake";
 };
 
