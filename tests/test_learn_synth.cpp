@@ -33,6 +33,12 @@ namespace {
 // The corpus of these tests: small enough to synthesize and learn in a few seconds.
 constexpr int kSubjects = 8, kScansPerTrial = 8, kExtremes = 2;
 constexpr uint64_t kSeed = 11;
+// The trial-type test: three corpora (seeds) of 8 subjects with 12 scans per trial, about 9 s
+// each to synthesize and learn. Type MAE against the trials' least-squares types, seeds 11-15:
+// 0.027, 0.045, 0.037, 0.030, 0.047 with 12 scans per trial (16: 0.028, 0.045, 0.034, 0.044,
+// 0.033); with this file's 8 scans 0.033, 0.053, 0.039, 0.065, 0.070 (3 of 5 seeds above 0.05).
+constexpr int kTypeScansPerTrial = 12;
+constexpr uint64_t kTypeSeeds[] = {11, 12, 13};
 // The corpus of the component-direction tests: 48 subjects, 1,920 scans (about 2 minutes to
 // synthesize and learn in Release, 1.5 GB of shape matrix). The directions are fitted to the
 // trials' slopes, whose noise falls with the number of scans: components 1-2 are 12 deg from
@@ -46,14 +52,16 @@ struct SynthCorpus {
     std::unique_ptr<ScanSource> source;
     SynthGroundTruth truth;
     std::map<std::string, size_t> subject_index;  // id -> truth.subjects index
-    SynthCorpus(int subjects, int scans_per_trial, const char* name) {
-        dir = (fs::temp_directory_path() / (std::string(name) + "_" + std::to_string(::getpid()))).string();
+    SynthCorpus(int subjects, int scans_per_trial, const char* name, uint64_t seed = kSeed) {
+        dir = (fs::temp_directory_path() / (std::string(name) + "_" + std::to_string(seed) + "_" + std::to_string(scans_per_trial) + "_" +
+                                            std::to_string(::getpid())))
+                  .string();
         fs::remove_all(dir);
         SynthOptions o;
         o.subjects = subjects;
         o.scans_per_trial = scans_per_trial;
         o.extremes = kExtremes;
-        o.seed = kSeed;
+        o.seed = seed;
         const Status w = write_synthetic_corpus(default_template(), o, dir);
         REQUIRE_MESSAGE(w.ok(), w.message());
         REQUIRE(open_corpus(dir, source).ok());
@@ -64,9 +72,11 @@ struct SynthCorpus {
     ~SynthCorpus() { fs::remove_all(dir); }
 };
 
-SynthCorpus& corpus() {
-    static SynthCorpus c(kSubjects, kScansPerTrial, "pneuma_learn_synth");
-    return c;
+SynthCorpus& corpus(uint64_t seed = kSeed, int scans_per_trial = kScansPerTrial) {
+    static std::map<std::pair<uint64_t, int>, std::unique_ptr<SynthCorpus>> corpora;
+    std::unique_ptr<SynthCorpus>& c = corpora[{seed, scans_per_trial}];
+    if (!c) c = std::make_unique<SynthCorpus>(kSubjects, scans_per_trial, "pneuma_learn_synth", seed);
+    return *c;
 }
 SynthCorpus& plane_corpus() {
     static SynthCorpus c(kPlaneSubjects, kPlaneScansPerTrial, "pneuma_learn_synth_plane");
@@ -83,9 +93,11 @@ Learned learn_on(SynthCorpus& c) {
     REQUIRE_MESSAGE(s.ok(), s.message());
     return r;
 }
-const Learned& learned() {
-    static Learned l = learn_on(corpus());
-    return l;
+const Learned& learned(uint64_t seed = kSeed, int scans_per_trial = kScansPerTrial) {
+    static std::map<std::pair<uint64_t, int>, Learned> models;
+    auto it = models.find({seed, scans_per_trial});
+    if (it == models.end()) it = models.emplace(std::make_pair(seed, scans_per_trial), learn_on(corpus(seed, scans_per_trial))).first;
+    return it->second;
 }
 const Learned& learned_plane() {
     static Learned l = learn_on(plane_corpus());
@@ -279,39 +291,44 @@ TEST_CASE("synth corpus: the first two learned components span the generator's c
     CHECK((I - Eigen::MatrixXd::Identity(I.rows(), I.cols())).cwiseAbs().maxCoeff() < 1e-3);
 }
 
-TEST_CASE("synth corpus: recovered trial types match synth's ground truth within 0.05 mean absolute error") {
-    const Learned& l = learned();
-    SynthCorpus& c = corpus();
-    std::map<std::pair<std::string, std::string>, const SynthTrialTruth*> truth;
-    for (const SynthTrialTruth& t : c.truth.trials) truth[{t.subject, t.trial}] = &t;
-    double err = 0, err_drawn = 0, worst = 0;
-    size_t n = 0, unused = 0;
-    for (const TrialReport& tr : l.report.trials) {
-        const auto it = truth.find({tr.subject, tr.trial});
-        REQUIRE(it != truth.end());
-        if (!tr.used) {
-            ++unused;
-            continue;
+TEST_CASE("synth corpus: recovered trial types match synth's ground truth within 0.05 mean absolute error, on three seeds") {
+    for (uint64_t seed : kTypeSeeds) {
+        CAPTURE(seed);
+        const Learned& l = learned(seed, kTypeScansPerTrial);
+        SynthCorpus& c = corpus(seed, kTypeScansPerTrial);
+        std::map<std::pair<std::string, std::string>, const SynthTrialTruth*> truth;
+        for (const SynthTrialTruth& t : c.truth.trials) truth[{t.subject, t.trial}] = &t;
+        double err = 0, err_drawn = 0, worst = 0;
+        size_t n = 0, unused = 0;
+        for (const TrialReport& tr : l.report.trials) {
+            const auto it = truth.find({tr.subject, tr.trial});
+            REQUIRE(it != truth.end());
+            if (!tr.used) {
+                ++unused;
+                continue;
+            }
+            REQUIRE(std::isfinite(it->second->s_fit));
+            const double e = std::fabs(tr.type_raw - it->second->s_fit);
+            err += e;
+            err_drawn += std::fabs(tr.type_raw - it->second->s);
+            worst = std::max(worst, e);
+            ++n;
         }
-        REQUIRE(std::isfinite(it->second->s_fit));
-        const double e = std::fabs(tr.type_raw - it->second->s_fit);
-        err += e;
-        err_drawn += std::fabs(tr.type_raw - it->second->s);
-        worst = std::max(worst, e);
-        ++n;
+        REQUIRE(n > 0);
+        err /= double(n);
+        err_drawn /= double(n);
+        MESSAGE("type MAE " << err << " (worst " << worst << ") against the trials' least-squares types, " << err_drawn
+                            << " against their drawn types, over " << n << " used trials (" << unused << " not used)");
+        // Every breathing trial (normal, chest, stomach) has the scans and volume spread for eq. 7.
+        CHECK(n >= size_t(3 * kSubjects));
+        CHECK(err <= 0.05);
     }
-    REQUIRE(n > 0);
-    err /= double(n);
-    err_drawn /= double(n);
-    MESSAGE("type MAE " << err << " (worst " << worst << ") against the trials' least-squares types, " << err_drawn
-                        << " against their drawn types, over " << n << " used trials (" << unused << " not used)");
-    // Every breathing trial (normal, chest, stomach) has the scans and volume spread for eq. 7.
-    CHECK(n >= size_t(3 * kSubjects));
-    CHECK(err <= 0.05);
 }
 
-TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from (s, v) within 1.3x the population oracle (the floor of any (s, v) model)") {
-    SynthCorpus& c = corpus();
+// The held-out prediction test on the corpus of one seed (about 12 s each).
+static void check_held_out_prediction(uint64_t seed) {
+    CAPTURE(seed);
+    SynthCorpus& c = corpus(seed);
     const std::string held = c.truth.subjects.back().id;
     std::vector<size_t> train, test;
     for (size_t i = 0; i < c.truth.scans.size(); ++i) (c.truth.scans[i].subject == held ? test : train).push_back(i);
@@ -461,6 +478,11 @@ TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from 
     CHECK(rms <= 1.3 * rms_population);  // measured 1.03 (seed 11; 1.01 before the stomach trials spread), 1.17 (12), 1.20 (13)
     CHECK(rms < 2.0 * noise);
     CHECK(rms < 0.5 * rms_rest);
+}
+
+// Two seeds (a third, 13 at 1.20, would add 12 s).
+TEST_CASE("synth corpus: the model predicts a held-out subject's breathing from (s, v) within 1.3x the population oracle (the floor of any (s, v) model), on two seeds") {
+    for (uint64_t seed : {uint64_t(11), uint64_t(12)}) check_held_out_prediction(seed);
 }
 
 TEST_CASE("synth corpus: the same corpus gives the same model bytes, whatever the thread count") {
