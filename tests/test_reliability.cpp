@@ -332,6 +332,14 @@ std::string obj_of(const std::vector<float>& v, const std::vector<uint32_t>& t) 
     return s;
 }
 
+// The synthetic model's body (`segments` around each tube) as an OBJ character.
+void write_synthetic_body(const std::string& path, uint32_t segments) {
+    SyntheticModelOptions so;
+    so.segments = segments;
+    const BreathingModelView body = make_synthetic_model(so);
+    put(path, obj_of(body.vertices, body.triangles));
+}
+
 }  // namespace
 
 TEST_CASE("kill test: pneuma-bake learn killed at random points leaves the old model or the new one and never a partial one") {
@@ -349,10 +357,7 @@ TEST_CASE("kill test: pneuma-bake learn killed at random points leaves the old m
 
 TEST_CASE("kill test: pneuma-bake bake killed at random points leaves the old asset or the new one and never a partial one") {
     TempDir t;
-    SyntheticModelOptions so;
-    so.segments = 12;
-    const BreathingModelView body = make_synthetic_model(so);
-    put(t / "body.obj", obj_of(body.vertices, body.triangles));
+    write_synthetic_body(t / "body.obj", 12);
     put(t / "slow.csv", "time_s,s,v\n0,0.3,0\n2,0.3,1.0\n4,0.3,0\n");
     put(t / "deep.csv", "time_s,s,v\n0,0.6,0\n1.5,0.6,1.4\n3,0.6,0\n");
     const fs::path out = t.path / "out";
@@ -418,10 +423,7 @@ TEST_CASE("kill test: pneuma-bake clip killed at random points leaves the old cl
 
 TEST_CASE("kill test: pneuma-bake preview killed at random points leaves the old character or the new one and never a partial one") {
     TempDir t;
-    SyntheticModelOptions so;
-    so.segments = 24;
-    const BreathingModelView body = make_synthetic_model(so);
-    put(t / "body.obj", obj_of(body.vertices, body.triangles));
+    write_synthetic_body(t / "body.obj", 24);
     const Run baked = run_tool({"bake", "--model", "synthetic", "--character", t / "body.obj", "--out", t / "body.pnb", "--quiet"},
                                t / "bake.log");
     REQUIRE_MESSAGE(baked.exit.code == 0, baked.out);
@@ -550,10 +552,7 @@ TEST_CASE("output directories are never wiped: synth and learn and bake keep an 
     put((out / "model.pnml.report" / "notes.txt").string(), "keep too");
     Run r = run_tool({"learn", t / "corpus", "--out", (out / "model.pnml").string(), "--components", "4", "--quiet"}, t / "l.log");
     REQUIRE_MESSAGE(r.exit.code == 0, r.out);
-    SyntheticModelOptions so;
-    so.segments = 30;
-    const BreathingModelView body = make_synthetic_model(so);
-    put(t / "body.obj", obj_of(body.vertices, body.triangles));
+    write_synthetic_body(t / "body.obj", 30);
     r = run_tool({"bake", "--model", "synthetic", "--character", t / "body.obj", "--out", (out / "body.pnb").string(), "--report",
                   (out / "body_report").string(), "--quiet"},
                  t / "b.log");
