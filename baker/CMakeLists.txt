@@ -30,7 +30,7 @@ add_library(pneuma_baker STATIC baker.cpp clip_gltf.cpp
   tinygltf_impl.cpp gltf_import.cpp obj_import.cpp character_import.cpp character_orientation.cpp joint_map.cpp joint_structure.cpp
   gltf_export.cpp morph_targets.cpp preview.cpp
   bake/bake.cpp bake/model_view.cpp bake/classes.cpp bake/align.cpp bake/fit.cpp bake/bases.cpp bake/transfer.cpp
-  bake/surface.cpp bake/calibrate.cpp bake/normals.cpp bake/pose_map.cpp bake/write.cpp bake/fidelity.cpp bake/report.cpp
+  bake/surface.cpp bake/calibrate.cpp bake/normals.cpp bake/compress.cpp bake/pose_map.cpp bake/write.cpp bake/fidelity.cpp bake/report.cpp
   bake/files.cpp bake/closest_point.cpp poisson.cpp synthetic_model.cpp learned_view.cpp bake_clip.cpp demo.cpp)
 add_library(pneuma::baker ALIAS pneuma_baker)
 # tinygltf is compiled here (tinygltf_impl.cpp) with Draco decoding, not Debian's libtinygltf

@@ -73,49 +73,65 @@ Status check(const RawBaked& raw) {
     return {};
 }
 
-// Weight samples over the control range, through the runtime's own table code (a throwaway
-// float32 dense asset built from the raw table) so that the writer's error numbers are those
-// of exactly the weights the runtime will compute.
+// A table-only asset (one vertex, no bases) whose pn_weights are the runtime's for raw's table.
+struct TableAsset {
+    std::vector<float> aligned;
+    pn_baked baked{};
+    bool load(const RawBaked& raw) {
+        const uint32_t M = (uint32_t)raw.bases.size();
+        ContainerWriter cw;
+        pn_baked_info info{};
+        info.vertex_count = 1;
+        info.basis_count = M;
+        std::vector<uint8_t> b;
+        append_pod(b, info);
+        cw.add(PN_SECTION_INFO, b);
+        std::vector<pn_basis_info> bi(M, pn_basis_info{1.f, 1.f, 0.f, 0.f});
+        cw.add_pod(PN_SECTION_BASIS_INFO, bi);
+        cw.add(PN_SECTION_BASES, {});
+        std::vector<uint8_t> t;
+        append_pod(t, pn_weight_table_header{raw.table_kind, raw.s_knots, raw.v_knots, M, raw.s_min, raw.s_max, raw.v_min, raw.v_max});
+        append_pod(t, raw.table.data(), raw.table.size());
+        cw.add(PN_SECTION_WEIGHTS, t);
+        std::vector<uint8_t> bytes = cw.finish(PN_MAGIC_BAKED, PN_BAKED_VERSION);
+        aligned.assign((bytes.size() + 3) / 4 + 4, 0.f);
+        uint8_t* base = (uint8_t*)aligned.data();
+        base += (16 - ((uintptr_t)base & 15)) & 15;
+        std::memcpy(base, bytes.data(), bytes.size());
+        return pn_baked_load(base, bytes.size(), &baked) == PN_OK;
+    }
+};
+
+// Weight samples over the control range, as the runtime computes them.
 std::vector<std::vector<float>> sample_weights(const RawBaked& raw) {
     const uint32_t M = (uint32_t)raw.bases.size();
-    ContainerWriter cw;
-    pn_baked_info info{};
-    info.vertex_count = 1;
-    info.basis_count = M;
-    std::vector<uint8_t> b;
-    append_pod(b, info);
-    cw.add(PN_SECTION_INFO, b);
-    std::vector<pn_basis_info> bi(M, pn_basis_info{1.f, 1.f, 0.f, 0.f});
-    cw.add_pod(PN_SECTION_BASIS_INFO, bi);
-    cw.add(PN_SECTION_BASES, {});
-    std::vector<uint8_t> t;
-    append_pod(t, pn_weight_table_header{raw.table_kind, raw.s_knots, raw.v_knots, M, raw.s_min, raw.s_max, raw.v_min, raw.v_max});
-    append_pod(t, raw.table.data(), raw.table.size());
-    cw.add(PN_SECTION_WEIGHTS, t);
-    std::vector<uint8_t> bytes = cw.finish(PN_MAGIC_BAKED, PN_BAKED_VERSION);
-    std::vector<float> aligned((bytes.size() + 3) / 4 + 4);
-    uint8_t* base = (uint8_t*)aligned.data();
-    base += (16 - ((uintptr_t)base & 15)) & 15;
-    std::memcpy(base, bytes.data(), bytes.size());
-    pn_baked baked;
-    if (pn_baked_load(base, bytes.size(), &baked) != PN_OK) return {};
     // s: 8 samples per knot interval; v: the ends suffice when linear (|a + v b| is convex in v),
     // 8 per knot interval otherwise.
     const uint32_t ns = (raw.s_knots - 1) * 8 + 1;
     const uint32_t nv = raw.table_kind == PN_TABLE_CUBIC_S_LINEAR_V ? 2 : (raw.v_knots - 1) * 8 + 1;
-    std::vector<std::vector<float>> out;
+    std::vector<std::array<float, 2>> points;
     for (uint32_t i = 0; i < ns; ++i)
-        for (uint32_t j = 0; j < nv; ++j) {
-            const float s = raw.s_min + (raw.s_max - raw.s_min) * (float)i / (float)(ns - 1);
-            const float v = raw.v_min + (raw.v_max - raw.v_min) * (float)j / (float)(nv - 1);
-            std::vector<float> w(M);
-            pn_weights(&baked, s, v, w.data(), M);
-            out.push_back(std::move(w));
-        }
+        for (uint32_t j = 0; j < nv; ++j)
+            points.push_back({raw.s_min + (raw.s_max - raw.s_min) * (float)i / (float)(ns - 1),
+                              raw.v_min + (raw.v_max - raw.v_min) * (float)j / (float)(nv - 1)});
+    std::vector<float> w;
+    if (!runtime_weights(raw, points, w)) return {};
+    std::vector<std::vector<float>> out(points.size());
+    for (size_t i = 0; i < points.size(); ++i) out[i].assign(w.begin() + i * M, w.begin() + (i + 1) * M);
     return out;
 }
 
 }  // namespace
+
+Status runtime_weights(const RawBaked& raw, const std::vector<std::array<float, 2>>& points, std::vector<float>& out) {
+    if (Status s = check(raw); !s) return s;
+    TableAsset t;
+    if (!t.load(raw)) return Status::error("baked asset: internal error loading the weight table");
+    const uint32_t M = (uint32_t)raw.bases.size();
+    out.assign(points.size() * M, 0.f);
+    for (size_t i = 0; i < points.size(); ++i) pn_weights(&t.baked, points[i][0], points[i][1], out.data() + i * M, M);
+    return {};
+}
 
 Status write_baked(const RawBaked& raw, const BakeWriteOptions& opt, std::vector<uint8_t>& out, BakeWriteStats* stats) {
     if (Status s = check(raw); !s) return s;

@@ -55,11 +55,12 @@ struct Body {
 };
 
 // Figure 12 for one baked character: the calibrated w_i(s, v) that its .pnb holds (read back
-// through the runtime, pn_weights, exactly what an engine evaluates), for the first four
-// written bases (importance order), solid; dashed, the learned model's own direction for the
-// same component, w_m(s, v) - w_m(s, 0), which the calibration scales (docs/characters.md).
+// through the runtime, pn_weights, exactly what an engine evaluates), for its first four bases
+// (the character's principal bases, energy order), solid; dashed, the learned model's own
+// weights w_m(s, v) - w_m(s, 0) expressed in the same basis (BakeResult::weights_from_model),
+// which the calibration scales (docs/characters.md).
 Status write_character_weights_svg(const std::string& path, const std::string& label, const std::vector<uint8_t>& pnb,
-                                   const std::vector<uint32_t>& basis_order, const LearnedModel& model) {
+                                   const std::vector<std::vector<double>>& weights_from_model, const LearnedModel& model) {
     AlignedBytes img(pnb.data(), pnb.size());
     pn_baked b;
     if (pn_result r = pn_baked_load(img.data(), img.size(), &b); r != PN_OK)
@@ -71,9 +72,9 @@ Status write_character_weights_svg(const std::string& path, const std::string& l
     std::vector<double> wm(model.basis_count), wm0(model.basis_count);
     std::vector<svg::Panel> panels;
     for (uint32_t i = 0; i < std::min<uint32_t>(4, M); ++i) {
-        const uint32_t m = i < basis_order.size() ? basis_order[i] : i;
+        const bool mapped = i < weights_from_model.size() && weights_from_model[i].size() == model.basis_count;
         char title[64], ylabel[16];
-        std::snprintf(title, sizeof title, "basis %u (model component %u)", i + 1, m + 1);
+        std::snprintf(title, sizeof title, "basis %u of %u", i + 1, M);
         std::snprintf(ylabel, sizeof ylabel, "w%u", i + 1);
         svg::Panel p(title, "volume change v (L)", ylabel);
         for (int q = 0; q <= 4; ++q) {
@@ -84,10 +85,12 @@ Status write_character_weights_svg(const std::string& path, const std::string& l
                 pn_weights(&b, (float)s, (float)v, w.data(), M);
                 x.push_back(v);
                 y.push_back(w[i]);
-                if (m < model.basis_count) {
+                if (mapped) {
                     model_weights(model, s, v, wm.data());
                     model_weights(model, s, 0.0, wm0.data());
-                    ym.push_back(wm[m] - wm0[m]);
+                    double sum = 0;
+                    for (uint32_t m = 0; m < model.basis_count; ++m) sum += weights_from_model[i][m] * (wm[m] - wm0[m]);
+                    ym.push_back(sum);
                 }
             }
             p.line(x, y, svg::type_color(s), 2);
@@ -288,7 +291,7 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         if (Status s = bake_to_files(view, obj, ImportOptions{}, BakeOptions{}, outs, st_bake.progress(), res); !s) return s;
         for (const char* f : {".pnb", "_breathing.glb", "_report.json", "_report.txt", "_heatmap_chest.png", "_heatmap_stomach.png"})
             wrote(b.name + f);
-        if (Status s = write_character_weights_svg(dir + "/" + b.name + "_weights.svg", "Figure 12, " + b.name + " body", res.pnb, res.basis_order, model); !s)
+        if (Status s = write_character_weights_svg(dir + "/" + b.name + "_weights.svg", "Figure 12, " + b.name + " body", res.pnb, res.weights_from_model, model); !s)
             return s;
         wrote(b.name + "_weights.svg");
         char line[256];
@@ -331,9 +334,9 @@ Status run_demo(const DemoOptions& o, const std::function<void(const std::string
         h += "<figure><img src=\"" + b.name + "_heatmap_stomach.png\" alt=\"stomach breathing heat map\"><figcaption>stomach</figcaption></figure></div>\n";
     }
     h += "<h2>Calibrated weights per character</h2>\n<p>Figure 12 for each baked body: the calibrated w(s, v) stored in its "
-         ".pnb and evaluated by the runtime (solid, first four bases in the asset's importance order), against the learned "
-         "model's own direction w(s, v) - w(s, 0) for the same component (dashed), which the calibration scales so that each "
-         "body's volume change is v and its chest share is s.</p>\n";
+         ".pnb and evaluated by the runtime (solid, its first four bases: the body's own principal bases, in energy order), "
+         "against the learned model's own direction w(s, v) - w(s, 0) expressed in the same bases (dashed), which the "
+         "calibration scales so that each body's volume change is v and its chest share is s.</p>\n";
     for (const Body& b : bodies)
         h += "<h3>" + svg::esc(b.label) + "</h3><img class=\"character-weights\" src=\"" + b.name + "_weights.svg\" alt=\"calibrated w(s, v) of " +
              svg::esc(b.label) + "\">\n";

@@ -16,12 +16,13 @@ doctest_discover_tests(pneuma_tests TEST_PREFIX "runtime: ")
 
 # Tool and baker tests.
 if(PNEUMA_BUILD_BAKER)
-  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp)
+  add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp test_compress.cpp)
   target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker doctest::doctest)
   target_compile_definitions(pneuma_tool_tests PRIVATE
     PNEUMA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>")
+    PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>"
+    PNEUMA_DEFAULT_MODEL="${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml")
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
 

@@ -177,12 +177,15 @@ TEST_CASE("bake: fidelity on the template: runtime output equals the Poisson sol
     double worst = 0;
     for (float s : {0.f, 0.2f, 0.5f, 0.8f, 1.f})
         for (float v : {-1.f, -0.3f, 0.f, 0.7f, 1.5f, 3.f}) {
-            // Reference: one Poisson solve of sum_m w_m G_m with the asset's weights (raw order).
-            std::vector<float> w(M + 1);
-            pn_weights(&l.b, s, v, w.data(), M + 1);
+            // Reference: one Poisson solve of sum_m w_m G_m with the asset's weights as the model
+            // components' weights (its bases are combinations of the components).
+            const uint32_t K = pn_baked_basis_count(&l.b);
+            std::vector<float> w(K + 1);
+            pn_weights(&l.b, s, v, w.data(), K + 1);
             std::vector<double> G(T * 9, 0.0), u;
-            for (uint32_t i = 0; i < M; ++i)
-                for (size_t k = 0; k < T * 9; ++k) G[k] += (double)w[i] * m.gradients[r.basis_order[i]][k];
+            for (uint32_t i = 0; i < K; ++i)
+                for (uint32_t c = 0; c < M; ++c)
+                    for (size_t k = 0; k < T * 9; ++k) G[k] += (double)w[i] * r.basis_from_model[i][c] * m.gradients[c][k];
             P.solve(G.data(), u);
             const std::vector<float> d = runtime_delta(l.b, s, v);
             for (size_t k = 0; k < u.size(); ++k) worst = std::max(worst, std::fabs(u[k] - (double)d[k]));

@@ -22,7 +22,7 @@ Status bake_character(const BreathingModelView& model, const Character& ch, cons
     const Stage common[] = {bake::classify_template, bake::map_skeleton, bake::classify_character};
     const Stage exact[] = {bake::solve_bases};
     const Stage transfer[] = {bake::find_body, bake::align_template, bake::fit_template, bake::solve_bases, bake::transfer_bases};
-    const Stage finish[] = {bake::build_measure_surface, bake::calibrate_weights, bake::normal_bases, bake::map_pose,
+    const Stage finish[] = {bake::build_measure_surface, bake::calibrate_weights, bake::normal_bases, bake::compress_bases, bake::map_pose,
                             bake::write_asset,           bake::measure_fidelity};
     for (Stage s : common)
         if (Status r = s(cx); !r) return r;

@@ -10,6 +10,8 @@
 //                  clothes left out, chest and stomach regions
 //   calibrate.cpp  weights so that the character's volume change is v and its chest share s
 //   normals.cpp    normal delta bases
+//   compress.cpp   the character's own principal bases (energy order), the fewest within the
+//                  compression tolerance; the table and normal bases re-expressed in them
 //   pose_map.cpp   the breathing pose onto the character's joints
 //   write.cpp      metadata and the .pnb (write_baked)
 //   fidelity.cpp   the report's figures, measured on the character from the written asset
@@ -117,6 +119,7 @@ Status transfer_bases(Context& cx);         // transfer.cpp
 Status build_measure_surface(Context& cx);  // surface.cpp
 Status calibrate_weights(Context& cx);      // calibrate.cpp
 Status normal_bases(Context& cx);           // normals.cpp
+Status compress_bases(Context& cx);         // compress.cpp
 Status map_pose(Context& cx);               // pose_map.cpp
 Status write_asset(Context& cx);            // write.cpp
 Status measure_fidelity(Context& cx);       // fidelity.cpp

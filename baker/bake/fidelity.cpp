@@ -30,11 +30,13 @@ struct Asset {
         pn_evaluate(&job);
         return d;
     }
-    std::vector<double> model_order_weights(float s, float v, const std::vector<uint32_t>& order) const {
+    // The asset's weights as weights of the model's components (BakeResult::basis_from_model).
+    std::vector<double> model_order_weights(float s, float v, const std::vector<std::vector<double>>& basis_from_model) const {
         std::vector<float> w(M + 1);
         pn_weights(&b, s, v, w.data(), M + 1);
-        std::vector<double> wd(M);
-        for (uint32_t i = 0; i < M; ++i) wd[order[i]] = w[i];
+        std::vector<double> wd(basis_from_model.empty() ? 0 : basis_from_model[0].size(), 0.0);
+        for (uint32_t i = 0; i < M; ++i)
+            for (size_t m = 0; m < wd.size(); ++m) wd[m] += w[i] * basis_from_model[i][m];
         return wd;
     }
 };
@@ -126,7 +128,7 @@ Status measure_fidelity(Context& cx) {
                 for (size_t i = 0; i < x.size(); ++i) x[i] += d[i];
                 ch_err.add(measure_positions(*character, x), s, v);
             }
-            if (!on_character) proxy_err.add(measure_weights(cx.surface, a.model_order_weights(s, v, cx.out.basis_order), tmp), s, v);
+            if (!on_character) proxy_err.add(measure_weights(cx.surface, a.model_order_weights(s, v, cx.out.basis_from_model), tmp), s, v);
             for (uint32_t i = 0; i < cx.N; ++i) {
                 const BodyClass c = (BodyClass)cx.out.vertex_class[i];
                 const double l = len(d, i) * 1e3;

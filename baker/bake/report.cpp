@@ -23,6 +23,13 @@ std::string BakeReport::json() const {
     j["storage"] = storage == PN_STORAGE_INT16 ? "int16" : "float32";
     j["max_quantization_error_m"] = max_quantization_error_m;
     j["lod_error_mm"] = lod_error_mm;
+    j["compression"] = {{"compressed", compressed},
+                        {"model_components", model_basis_count},
+                        {"bases", basis_count},
+                        {"tolerance_mm", compression_tolerance_mm},
+                        {"max_error_mm", compression_error_mm},
+                        {"samples", compression_samples},
+                        {"error_by_k_mm", compression_error_by_k_mm}};
     j["rest_volume_l"] = rest_volume_l;
     j["character_rest_volume_l"] = character_rest_volume_l;
     j["torso_rest_volume_l"] = torso_rest_volume_l;
@@ -91,6 +98,11 @@ std::string BakeReport::text() const {
     }
     if (heatmap_max_mm > 0) {
         std::snprintf(b, sizeof b, "  heat maps: maximum inhale v = %.2f L, colour scale 0 .. %.2f mm\n", heatmap_v_l, heatmap_max_mm);
+        s += b;
+    }
+    if (compressed) {
+        std::snprintf(b, sizeof b, "  compression: %u model components -> %u bases, max error %.4f mm (tolerance %.3f mm, %u (s, v) samples)\n",
+                      model_basis_count, basis_count, compression_error_mm, compression_tolerance_mm, compression_samples);
         s += b;
     }
     s += "  level of detail (error in mm when only the first k bases are used):";

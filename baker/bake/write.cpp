@@ -24,7 +24,10 @@ std::string metadata(const Context& cx) {
     meta["model"] = cx.model.name;
     meta["bake"] = {{"path", rep.path}, {"alignment", rep.alignment}, {"measurement", rep.measurement}, {"table", rep.table},
                     {"calibrated", cx.o.calibrate}, {"sparsity_tolerance_m", cx.o.sparsity_tolerance_m},
-                    {"quantization_tolerance_m", cx.o.quantization_tolerance_m}};
+                    {"quantization_tolerance_m", cx.o.quantization_tolerance_m},
+                    {"compressed", rep.compressed}, {"model_components", rep.model_basis_count},
+                    {"compression_tolerance_m", rep.compressed ? cx.o.compress_tolerance_m : 0.f},
+                    {"compression_error_m", rep.compression_error_mm * 1e-3}};
     meta["vertex_order"] = "flattened character order (docs/characters.md)";
     return meta.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
@@ -40,6 +43,7 @@ Status write_asset(Context& cx) {
     BakeWriteOptions wo;
     wo.storage = PN_STORAGE_INT16;
     wo.sparsity_tolerance_m = cx.o.sparsity_tolerance_m;
+    wo.order_by_importance = !rep.compressed;  // principal bases are already in energy order
     BakeWriteStats st;
     if (Status s = write_baked(raw, wo, cx.out.pnb, &st); !s) return Status::error(cx.at + s.message());
     if (st.max_quantization_error_m > cx.o.quantization_tolerance_m) {
@@ -49,10 +53,18 @@ Status write_asset(Context& cx) {
     }
     rep.storage = wo.storage;
     rep.affected_count = st.affected_count;
-    rep.basis_count = cx.M;
+    rep.basis_count = (uint32_t)raw.bases.size();
     rep.max_quantization_error_m = st.max_quantization_error_m;
     rep.lod_error_mm = st.drop_error_mm;
     cx.out.basis_order = st.basis_order;
+    // The maps to the model's components follow the written order.
+    auto reorder = [&](std::vector<std::vector<double>>& rows) {
+        std::vector<std::vector<double>> r(st.basis_order.size());
+        for (size_t i = 0; i < r.size(); ++i) r[i] = rows[st.basis_order[i]];
+        rows = std::move(r);
+    };
+    reorder(cx.out.basis_from_model);
+    reorder(cx.out.weights_from_model);
     return {};
 }
 

@@ -31,6 +31,7 @@ const char* kUsage =
     "         [--gltf O.glb|.gltf] [--clip breath.pnc|breath.csv] [--report PREFIX] [--joint-map map.json]\n"
     "         [--up +y|-y|+x|-x|+z|-z] [--forward AXIS] [--unit-scale F] [--path auto|exact|transfer]\n"
     "         [--no-calibrate] [--no-limb-fit] [--table auto|linear|bicubic] [--sparsity-mm F] [--quantization-mm F]\n"
+    "         [--compress-mm F] [--no-compress]\n"
     "         [--morph bases|collapsed] [--s S] [--k K] [--draco] [--no-normals] [--no-pose] [--quiet]";
 
 }  // namespace
@@ -49,6 +50,7 @@ int cmd_bake(const Args& args) {
         if (flag("--no-limb-fit")) { o.fit_limbs = false; continue; }
         if (flag("--no-normals")) { o.normals = false; continue; }
         if (flag("--no-pose")) { o.pose = false; continue; }
+        if (flag("--no-compress")) { o.compress = false; continue; }
         if (flag("--quiet")) { quiet = true; continue; }
         if (flag("--draco")) { outs.gltf_options.draco = true; continue; }
         if (i + 1 >= args.size()) return fail("bake: " + a + " needs a value\n" + kUsage);
@@ -76,6 +78,7 @@ int cmd_bake(const Args& args) {
             else return fail("bake: --table: expected auto, linear or bicubic");
         } else if (flag("--sparsity-mm")) { if (!num(v, f) || !(f >= 0)) return fail("bake: --sparsity-mm: expected a number >= 0"); o.sparsity_tolerance_m = f * 1e-3f; }
         else if (flag("--quantization-mm")) { if (!num(v, f) || !(f > 0)) return fail("bake: --quantization-mm: expected a positive number"); o.quantization_tolerance_m = f * 1e-3f; }
+        else if (flag("--compress-mm")) { if (!num(v, f) || !(f >= 0)) return fail("bake: --compress-mm: expected a number >= 0 (mm)"); o.compress_tolerance_m = f * 1e-3f; }
         else if (flag("--morph")) {
             if (v == "bases") outs.morph.mode = baker::MorphMode::Bases;
             else if (v == "collapsed") outs.morph.mode = baker::MorphMode::Collapsed;

@@ -112,6 +112,15 @@ struct BakeOptions {
     float quantization_tolerance_m = 2e-5f;
     bool normals = true;  // normal delta bases (finite differences on the character)
     bool pose = true;     // map the breathing pose onto the character's joints when it has a skin
+    // Compression (after calibration): the calibrated deltas, sampled over the whole control
+    // range with the runtime's weights, become the character's own orthogonal bases ordered by
+    // energy (an SVD of the sampled delta fields), and the fewest of them are kept whose largest
+    // error, over every vertex and every sample of the range, against the deltas of all the
+    // model's components is at most compress_tolerance_m. The weight table is re-expressed in
+    // that basis (same table kind), the normal bases follow the same linear map. false writes the
+    // model's components as they are (one basis each, ordered by importance).
+    bool compress = true;
+    float compress_tolerance_m = 5e-5f;
 };
 
 // The fidelity numbers of one bake, over a grid of (s, v) on the control range.
@@ -123,6 +132,14 @@ struct BakeReport {
     std::string measurement;   // what the calibration held: "character" (its own closed body) or "fitted template"
     std::string table;         // "cubic_s_linear_v" or "bicubic"
     uint32_t vertex_count = 0, affected_count = 0, basis_count = 0, pose_joints = 0;
+    // Compression: the model's component count (the bases before), the largest error of the
+    // written bases against the deltas of all the components over the control range (mm; 0
+    // when not compressed), the (s, v) samples it was measured on, and the error of the first k
+    // principal bases against those deltas, k = 0 .. rank (mm).
+    bool compressed = false;
+    uint32_t model_basis_count = 0, compression_samples = 0;
+    double compression_error_mm = 0, compression_tolerance_mm = 0;
+    std::vector<float> compression_error_by_k_mm;
     uint32_t storage = 0;
     float max_quantization_error_m = 0.f;
     std::vector<float> lod_error_mm;        // per written basis (drop error of bases k..M-1)
@@ -170,7 +187,12 @@ struct BakeReport {
 struct BakeResult {
     RawBaked raw;               // what was written
     std::vector<uint8_t> pnb;   // the .pnb image
-    std::vector<uint32_t> basis_order;  // written basis i = model component basis_order[i]
+    std::vector<uint32_t> basis_order;  // written basis i = raw.bases[basis_order[i]] (write_baked's order)
+    // Written basis i as a combination of the model's components on this character:
+    // basis_i = sum_m basis_from_model[i][m] * component_m; and the weights in the written basis
+    // from the model's: w_i = sum_m weights_from_model[i][m] * w_m (the projection; a permutation
+    // when not compressed). The asset's delta at model weights w_m is sum_i w_i basis_i.
+    std::vector<std::vector<double>> basis_from_model, weights_from_model;
     BakeReport report;
     // Measurement surface used for calibration: rest vertices, triangles (over welded
     // vertices), chest / stomach regions per triangle, the character triangle each came from

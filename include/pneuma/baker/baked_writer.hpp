@@ -54,6 +54,12 @@ struct BakeWriteStats {
     std::vector<float> drop_error_mm;      // per written basis
 };
 
+// The weights the runtime computes (pn_weights) from `raw`'s table at each (s, v) of `points`:
+// out[i * M + m], M = raw.bases.size(). It evaluates a table-only asset built from the raw form,
+// so offline error figures are those of exactly the weights an engine will compute. Errors name
+// the field (the table is checked as write_baked checks it).
+Status runtime_weights(const RawBaked& raw, const std::vector<std::array<float, 2>>& points, std::vector<float>& out);
+
 // Validates `raw` and writes a complete .pnb image into `out`. Errors name the field.
 Status write_baked(const RawBaked& raw, const BakeWriteOptions& options, std::vector<uint8_t>& out,
                    BakeWriteStats* stats = nullptr);
