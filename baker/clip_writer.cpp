@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "pneuma/baker/clip.hpp"
@@ -32,6 +33,44 @@ double median(std::vector<double> x) {
     return x[x.size() / 2];
 }
 
+// The curves and header of a clip whose v is relative to the rest (mean) shape (procedural and
+// keyed clips): the volume curve, the share curve when s varies by more than half its tolerance
+// (else the constant default_share), and the rate and tidal volume measured from the events, as
+// an importer would measure them. `what` prefixes errors.
+Status fit_rest_mean_curves(std::span<const double> v, std::span<const double> s, double rate_hz, const ClipFitOptions& fit,
+                            const std::vector<pn_clip_event>& events, const std::string& what, RawClip& out) {
+    if (Status st = fit_curve(v, rate_hz, fit.tolerance_l, out.volume); !st) return Status::error(what + "volume " + st.message());
+    const auto [smin, smax] = std::minmax_element(s.begin(), s.end());
+    if (!s.empty() && *smax - *smin > 0.5 * fit.share_tolerance) {
+        if (Status st = fit_curve(s, rate_hz, fit.share_tolerance, out.share); !st)
+            return Status::error(what + "chest share " + st.message());
+        out.has_share = true;
+    }
+    const size_t n = v.size();
+    auto level_at = [&](float t) { return v[std::min(n - 1, (size_t)std::llround(t * rate_hz))]; };
+    std::vector<double> inh, vts;
+    double last_inhale_v = NAN;
+    for (const pn_clip_event& e : events) {
+        if (e.kind == PN_EVENT_INHALE) inh.push_back(e.time_s), last_inhale_v = level_at(e.time_s);
+        if (e.kind == PN_EVENT_EXHALE && std::isfinite(last_inhale_v)) vts.push_back(level_at(e.time_s) - last_inhale_v);
+    }
+    pn_clip_info& i = out.info;
+    i.duration_s = (float)((double)(n - 1) / rate_hz);
+    i.v_zero = PN_CLIP_ZERO_REST_MEAN;
+    i.rest_level_l = 0.f;
+    i.source_rate_hz = (float)rate_hz;
+    i.breath_rate_bpm = inh.size() >= 2 ? (float)(60.0 * (inh.size() - 1) / (inh.back() - inh.front())) : 0.f;
+    i.tidal_volume_l = (float)median(vts);
+    i.tolerance_l = (float)fit.tolerance_l;
+    i.max_error_l = (float)out.volume.max_error;
+    i.share_tolerance = out.has_share ? (float)fit.share_tolerance : 0.f;
+    i.share_max_error = out.has_share ? (float)out.share.max_error : 0.f;
+    i.default_share = (float)std::clamp(s.empty() ? (double)fit.default_share : s.front(), 0.0, 1.0);
+    for (const pn_clip_event& e : events)
+        if (e.time_s < i.duration_s) out.events.push_back(e);
+    return {};
+}
+
 Status check_curve(const CurveFit& c, const char* what, float duration) {
     const std::string w = std::string("clip ") + what + " curve: ";
     if (c.header.control_count < 4 || c.q.size() != c.header.control_count)
@@ -42,6 +81,64 @@ Status check_curve(const CurveFit& c, const char* what, float duration) {
         return Status::error(w + "knot_spacing_s " + std::to_string(h) + " x " + std::to_string((int)segs) +
                              " segments does not cover the duration " + std::to_string(duration) + " s");
     return {};
+}
+
+// The metadata of an imported clip: what was detected and estimated (docs/format.md, "META
+// (clips)"). Numbers to 6 significant digits, clock times to 10, so the JSON stays small.
+std::string imported_metadata(const ImportedRecording& rec, const std::string& source_name, const ClipFitOptions& options,
+                              bool has_share) {
+    auto g = [](double x, int digits = 6) {
+        char b[32];
+        std::snprintf(b, sizeof(b), "%.*g", digits, x);
+        return std::strtod(b, nullptr);
+    };
+    nlohmann::json m;
+    m["generator"] = "pneuma-bake clip";
+    m["source"] = source_name;
+    m["signal"] = rec.kind;
+    m["signal_how"] = rec.kind_how;
+    if (rec.kind_how == "detected from the signal")
+        m["signal_evidence"] = {{"sign_change_per_breath", g(rec.kind_evidence[0])},
+                                {"area_balance", g(rec.kind_evidence[1])},
+                                {"plateaus_mid_range", g(rec.kind_evidence[2])}};
+    m["columns"] = rec.columns;
+    m["units"] = {{"input", rec.unit}, {"how", rec.unit_how}, {"volume", "L"}, {"time", "s"}};
+    m["inspiration"] = {{"sign", rec.inspiration}, {"decided_by", rec.inspiration_decided_by}, {"confidence", g(rec.inspiration_confidence, 3)}};
+    if (rec.inspiration_decided_by != "per belt")
+        m["inspiration"]["votes"] = {{"ie", g(rec.inspiration_votes[0], 3)},
+                                     {"pause", g(rec.inspiration_votes[1], 3)},
+                                     {"shape", g(rec.inspiration_votes[2], 3)}};
+    m["sample_rate_hz"] = g(rec.rate_hz, 10);
+    m["clock"] = rec.clock;
+    m["source_start_s"] = g(rec.source_start_s, 12);
+    m["lowpass_hz"] = g(rec.lowpass_hz);
+    if (!rec.gas_mode.empty()) {  // spirometers
+        m["zero_offset_l_per_s"] = g(rec.zero_offset);
+        m["zero_offset"] = {{"start_l_per_s", g(rec.zero_offset)},
+                            {"end_l_per_s", g(rec.zero_offset_end)},
+                            {"pauses", rec.offset_pauses},
+                            {"source", rec.offset_source}};
+        m["gas"] = {{"mode", rec.gas_mode},
+                    {"source", rec.gas_source},
+                    {"inspired_factor", g(rec.gas_inspired)},
+                    {"expired_factor", g(rec.gas_expired)},
+                    {"balance_expired_per_inspired", g(rec.gas_balance)}};
+        m["btps_factor"] = g(rec.gas_inspired);
+    }
+    m["drift"] = {{"method", rec.drift},
+                  {"gas_factor", g(rec.gas_expired / rec.gas_inspired)},
+                  {"before_per_min", g(rec.drift_before_l_per_min)},
+                  {"residual_l_per_min", g(rec.residual_drift_l_per_min)}};
+    m["breaths"] = rec.breaths.size();
+    m["breath_rate_bpm"] = g(rec.breath_rate_bpm);
+    m["tidal_volume_l"] = g(rec.tidal_volume_l);
+    m["rest_level_l"] = g(rec.rest_level_l);
+    m["v_zero"] = "end_expiratory";
+    m["trim_s"] = {g(rec.trim_start_s, 10), g(rec.trim_end_s, 10)};
+    m["loop_mismatch_l"] = g(rec.loop_mismatch_l);
+    m["tolerance_l"] = options.tolerance_l;
+    if (has_share) m["share_tolerance"] = options.share_tolerance;
+    return m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace
@@ -123,28 +220,7 @@ Status build_clip(const ImportedRecording& rec, const std::string& source_name, 
     for (const pn_clip_event& e : rec.events)
         if (e.time_s < i.duration_s) out.events.push_back(e);
 
-    nlohmann::json m;
-    m["generator"] = "pneuma-bake clip";
-    m["source"] = source_name;
-    m["signal"] = rec.kind;
-    m["columns"] = rec.columns;
-    m["units"] = {{"input", rec.unit}, {"how", rec.unit_how}, {"volume", "L"}, {"time", "s"}};
-    m["inspiration"] = {{"sign", rec.inspiration}, {"how", rec.inspiration_how}};
-    m["sample_rate_hz"] = rec.rate_hz;
-    m["lowpass_hz"] = rec.lowpass_hz;
-    m["zero_offset_l_per_s"] = rec.zero_offset;
-    m["drift"] = {{"method", rec.drift}, {"gas_factor", rec.gas_factor}, {"residual_l_per_min", rec.residual_drift_l_per_min}};
-    m["btps_factor"] = rec.btps;
-    m["breaths"] = rec.breaths.size();
-    m["breath_rate_bpm"] = rec.breath_rate_bpm;
-    m["tidal_volume_l"] = rec.tidal_volume_l;
-    m["rest_level_l"] = rec.rest_level_l;
-    m["v_zero"] = "end_expiratory";
-    m["trim_s"] = {rec.trim_start_s, rec.trim_end_s};
-    m["loop_mismatch_l"] = rec.loop_mismatch_l;
-    m["tolerance_l"] = options.tolerance_l;
-    if (out.has_share) m["share_tolerance"] = options.share_tolerance;
-    out.metadata_json = m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    out.metadata_json = imported_metadata(rec, source_name, options, out.has_share);
     return {};
 }
 
@@ -181,38 +257,8 @@ Status bake_breath(const BreathBakeOptions& o, RawClip& out) {
         s[k] = fs;
     }
     std::stable_sort(events.begin(), events.end(), [](const pn_clip_event& a, const pn_clip_event& b) { return a.time_s < b.time_s; });
-    const double duration = (double)(n - 1) / o.rate_hz;
-    auto level_at = [&](float t) { return v[std::min(n - 1, (size_t)std::llround(t * o.rate_hz))]; };
-
-    if (Status st = fit_curve(v, o.rate_hz, o.fit.tolerance_l, out.volume); !st) return Status::error("breath: volume " + st.message());
-    const auto [smin, smax] = std::minmax_element(s.begin(), s.end());
-    if (*smax - *smin > 0.5 * o.fit.share_tolerance) {
-        if (Status st = fit_curve(s, o.rate_hz, o.fit.share_tolerance, out.share); !st)
-            return Status::error("breath: chest share " + st.message());
-        out.has_share = true;
-    }
-    // Rate and tidal volume from the events, as an importer would measure them.
-    std::vector<double> inh, vts;
-    double last_inhale_v = NAN;
-    for (const pn_clip_event& e : events) {
-        if (e.kind == PN_EVENT_INHALE) inh.push_back(e.time_s), last_inhale_v = level_at(e.time_s);
-        if (e.kind == PN_EVENT_EXHALE && std::isfinite(last_inhale_v)) vts.push_back(level_at(e.time_s) - last_inhale_v);
-    }
-    pn_clip_info& i = out.info;
-    i.duration_s = (float)duration;
-    i.flags = PN_CLIP_FLAG_PROCEDURAL;
-    i.v_zero = PN_CLIP_ZERO_REST_MEAN;
-    i.rest_level_l = 0.f;
-    i.source_rate_hz = (float)o.rate_hz;
-    i.breath_rate_bpm = inh.size() >= 2 ? (float)(60.0 * (inh.size() - 1) / (inh.back() - inh.front())) : 0.f;
-    i.tidal_volume_l = (float)median(vts);
-    i.tolerance_l = (float)o.fit.tolerance_l;
-    i.max_error_l = (float)out.volume.max_error;
-    i.share_tolerance = out.has_share ? (float)o.fit.share_tolerance : 0.f;
-    i.share_max_error = out.has_share ? (float)out.share.max_error : 0.f;
-    i.default_share = (float)std::clamp(s.front(), 0.0, 1.0);
-    for (const pn_clip_event& e : events)
-        if (e.time_s < i.duration_s) out.events.push_back(e);
+    if (Status st = fit_rest_mean_curves(v, s, o.rate_hz, o.fit, events, "breath: ", out); !st) return st;
+    out.info.flags = PN_CLIP_FLAG_PROCEDURAL;
 
     const pn_breath_params& p = o.params;
     nlohmann::json m;
@@ -246,17 +292,61 @@ Status bake_breath(const BreathBakeOptions& o, RawClip& out) {
     return {};
 }
 
-Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, double rate_hz, std::string& csv) {
+Status build_clip_from_samples(const SampledTrajectory& t, const ClipFitOptions& options, RawClip& out) {
+    out = RawClip{};
+    const std::string what = t.source + ": ";
+    const size_t n = t.volume_l.size();
+    if (n < 2) return Status::error(what + "need at least 2 volume samples, got " + std::to_string(n));
+    if (!(t.rate_hz >= 1 && t.rate_hz <= 10000)) return Status::error(what + "sample rate must be 1..10000 Hz, got " + std::to_string(t.rate_hz));
+    if (!t.share.empty() && t.share.size() != n)
+        return Status::error(what + std::to_string(t.share.size()) + " chest share samples for " + std::to_string(n) +
+                             " volume samples (give one per volume sample, or none)");
+    for (size_t k = 0; k < t.share.size(); ++k)
+        if (!(t.share[k] >= 0 && t.share[k] <= 1))
+            return Status::error(what + "chest share sample " + std::to_string(k) + " is " + std::to_string(t.share[k]) + ", outside [0, 1]");
+    const double duration = (double)(n - 1) / t.rate_hz;
+    if (duration > 86400) return Status::error(what + "longer than a day");
+    for (size_t e = 0; e < t.events.size(); ++e)
+        if (!(t.events[e].time_s >= 0 && t.events[e].time_s <= duration) || (e && t.events[e].time_s < t.events[e - 1].time_s) ||
+            t.events[e].kind >= PN_EVENT_KIND_COUNT)
+            return Status::error(what + "event " + std::to_string(e) + " is out of order, outside [0, duration] or of an unknown kind");
+    if (Status st = fit_rest_mean_curves(t.volume_l, t.share, t.rate_hz, options, t.events, what, out); !st) return st;
+    out.info.flags = t.loopable ? PN_CLIP_FLAG_LOOPABLE : 0u;
+    nlohmann::json m;
+    m["generator"] = t.generator;
+    m["source"] = t.source;
+    m["sample_rate_hz"] = t.rate_hz;
+    m["v_zero"] = "rest_mean";
+    m["units"] = {{"volume", "L"}, {"time", "s"}};
+    m["tolerance_l"] = options.tolerance_l;
+    if (out.has_share) m["share_tolerance"] = options.share_tolerance;
+    out.metadata_json = m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    return {};
+}
+
+bool clip_source_start(const pn_clip& clip, double& start_s) {
+    if (!clip.meta) return false;
+    const nlohmann::json m = nlohmann::json::parse(clip.meta, clip.meta + clip.meta_size, nullptr, false);
+    if (m.is_discarded() || !m.is_object() || !m.contains("source_start_s") || !m["source_start_s"].is_number()) return false;
+    start_s = m["source_start_s"].get<double>();
+    return std::isfinite(start_s);
+}
+
+Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, double rate_hz, std::string& csv, bool source_time) {
     if (!(rate_hz > 0 && rate_hz <= 100000)) return Status::error("--rate must be in (0, 100000] Hz");
     AlignedBytes b(bytes.data(), bytes.size());
     pn_clip clip;
     if (const pn_result r = pn_clip_load(b.data(), b.size(), &clip); r != PN_OK)
         return Status::error(name + ": invalid breath clip (.pnc): " + pn_result_message(r));
+    double start = 0;
+    if (source_time && !clip_source_start(clip, start))
+        return Status::error(name + ": the clip stores no source clock (source_start_s): it is procedural or was imported "
+                                    "before the source clock was kept; import the recording again");
     const double d = clip.info->duration_s;
     const size_t n = (size_t)std::floor(d * rate_hz + 1e-9) + 1;
     csv.clear();
-    csv.reserve(n * 32 + 64);
-    csv += "time_s,volume_l,chest_share\n";
+    csv.reserve(n * 40 + 64);
+    csv += source_time ? "source_time_s,volume_l,chest_share\n" : "time_s,volume_l,chest_share\n";
     pn_clip_cursor cur;
     pn_clip_cursor_reset(&cur);
     char line[96];
@@ -264,7 +354,7 @@ Status clip_to_csv(std::span<const uint8_t> bytes, const std::string& name, doub
         const double t = std::min(d, (double)k / rate_hz);
         float v, s;
         pn_clip_sample(&clip, (float)t, 0, &cur, &v, &s);
-        std::snprintf(line, sizeof(line), "%.5f,%.6f,%.5f\n", t, v, s);
+        std::snprintf(line, sizeof(line), "%.5f,%.6f,%.5f\n", t + start, v, s);
         csv += line;
     }
     return {};
@@ -282,6 +372,8 @@ std::string describe_clip_json(const pn_clip& c) {
     j["breath_rate_bpm"] = i.breath_rate_bpm;
     j["tidal_volume_l"] = i.tidal_volume_l;
     j["default_share"] = i.default_share;
+    double start = 0;
+    if (clip_source_start(c, start)) j["source_start_s"] = start;  // the clip's t = 0 on the recording's clock
     // Raw reference: float samples at 100 Hz over the clip, per curve.
     const double raw = (std::floor((double)i.duration_s * 100.0 + 1e-9) + 1.0) * 4.0;
     auto curve = [&](const pn_curve_header& h, float tol, float err) {

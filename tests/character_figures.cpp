@@ -229,6 +229,7 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
     const double L = m.litres_per_unit3;
     f.height_m = m.H;
     f.rest_volume_l = capped_volume_l(body, m.rest) * L;
+    f.shape_volume_l = tc.shape_triangles.empty() ? f.rest_volume_l : capped_volume_l(weld_surface(m.rest, tc.shape_triangles, tol), m.rest) * L;
     auto file_delta = [&](float s, float v) {
         std::vector<float> d = rt.delta(s, v);
         return m.file_frame ? to_file_frame(tc, d) : d;
@@ -276,6 +277,7 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
     const std::vector<uint8_t> outside_mask = farther_than(metric, torso_mask, 0.03 * m.H);
     // Torso span: the bake's labelled chest and stomach, bottom to top.
     const double span_lo = reg.torso_low * m.H, span_hi = reg.torso_high * m.H;
+    f.torso_span = reg.torso_high - reg.torso_low;
     for (int type = 0; type < 2; ++type) {
         std::vector<double> len = lengths(file_delta(type ? 0.f : 1.f, vtop));
         for (double& x : len) x *= m.metres_per_unit * 1e3;
@@ -302,7 +304,7 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
 
 }  // namespace
 
-CharacterFigures measure_character(const BreathingModelView& model, const TestCharacter& tc, const BakeOptions& options) {
+CharacterFigures measure_character(const BreathingModelView& model, const TestCharacter& tc, const BakeOptions& options, BakeResult* result) {
     CharacterFigures f;
     f.name = tc.name;
     Character c;
@@ -327,6 +329,7 @@ CharacterFigures measure_character(const BreathingModelView& model, const TestCh
         f.proxy_volume_l = capped_volume_l(proxy, r.fitted_template);
     }
     fill_figures(r, c, tc, f);
+    if (result) *result = std::move(r);
     return f;
 }
 

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <vector>
 
+#include "ci.hpp"
 #include "pneuma/baker/clip.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/clip.h"
@@ -37,11 +38,19 @@ inline bool procedural_clip(ClipAsset& a, pn_breath_state state, float seconds, 
     return load_clip(a);
 }
 
-// Path of the shared data folder when it exists (tests skip otherwise).
+// Path of the shared data folder when it exists, else empty (tests skip otherwise: ci.hpp).
 inline std::string shared_data(const std::string& rel) {
     const std::string p = std::string(PNEUMA_SHARED_DATA) + "/" + rel;
     struct stat st {};
     return ::stat(p.c_str(), &st) == 0 ? p : std::string();
+}
+
+// The same, for a test that needs the file: empty after reporting the skip (ci.hpp: under
+// CI=true a skip is a failure).
+inline std::string require_shared_data(const std::string& rel) {
+    const std::string p = shared_data(rel);
+    if (p.empty()) skip("../shared/data/" + rel + " is absent");
+    return p;
 }
 
 }  // namespace pneuma_test

@@ -9,74 +9,13 @@
 #include <numeric>
 #include <sstream>
 
-#include "clip_support.hpp"
+#include "ci.hpp"
+#include "clip_synth.hpp"
 
 using namespace pneuma_test;
 namespace pb = pneuma::baker;
 
 namespace {
-
-// An analytic breathing volume (independent of the runtime generator): half-cosine
-// inspiration, exponential expiration, end-expiratory pause; `deep` lists breaths made
-// `factor` times deeper.
-struct Synth {
-    double rate_bpm = 15, vt = 0.5, fs = 100, seconds = 120, ti_frac = 0.4, pause_frac = 0.25;
-    std::vector<int> deep;
-    double factor = 2.5;
-};
-
-double synth_volume(const Synth& s, double t) {
-    const double period = 60.0 / s.rate_bpm;
-    const int j = (int)std::floor(t / period);
-    const double ph = t / period - j;
-    const double vt = std::find(s.deep.begin(), s.deep.end(), j) != s.deep.end() ? s.vt * s.factor : s.vt;
-    const double ti = s.ti_frac, te = (1 - s.ti_frac) * (1 - s.pause_frac);
-    if (ph < ti) return vt * 0.5 * (1 - std::cos(M_PI * ph / ti));
-    if (ph < ti + te) {
-        const double u = (ph - ti) / te, k = 5.0;
-        return vt * (std::exp(-k * u) - std::exp(-k)) / (1 - std::exp(-k)) * (0.5 - 0.5 * std::cos(M_PI * std::min(1.0, u * 8 + 1)));
-    }
-    return 0.0;
-}
-
-std::vector<double> synth_series(const Synth& s) {
-    std::vector<double> v;
-    const size_t n = (size_t)(s.seconds * s.fs) + 1;
-    for (size_t k = 0; k < n; ++k) v.push_back(synth_volume(s, k / s.fs));
-    return v;
-}
-
-std::string csv(const std::vector<std::vector<double>>& cols, const std::string& header, char sep = ',') {
-    std::ostringstream o;
-    o.precision(10);
-    if (!header.empty()) o << header << '\n';
-    for (size_t r = 0; r < cols[0].size(); ++r) {
-        for (size_t c = 0; c < cols.size(); ++c) o << (c ? std::string(1, sep) : "") << cols[c][r];
-        o << '\n';
-    }
-    return o.str();
-}
-
-std::vector<double> times(size_t n, double fs, double scale = 1.0) {
-    std::vector<double> t(n);
-    for (size_t k = 0; k < n; ++k) t[k] = k / fs * scale;
-    return t;
-}
-
-std::vector<double> flow_of(const std::vector<double>& v, double fs) {
-    std::vector<double> q(v.size());
-    for (size_t k = 0; k < v.size(); ++k)
-        q[k] = (v[std::min(k + 1, v.size() - 1)] - v[k ? k - 1 : 0]) * fs / ((k && k + 1 < v.size()) ? 2.0 : 1.0);
-    return q;
-}
-
-pb::Status import(const std::string& text, pb::ImportedRecording& rec, pb::ClipImportOptions o = {}) {
-    return pb::import_recording(text, "rec.csv", o, rec);
-}
-
-bool has_line(const pb::ImportedRecording& r, const std::string& needle) {
-    return std::any_of(r.report.begin(), r.report.end(), [&](const std::string& l) { return l.find(needle) != std::string::npos; });
-}
 
 // Fitted clip sampled by the runtime at every processed sample: the largest error.
 double runtime_fit_error(const pb::ImportedRecording& rec, double tol, ClipAsset& a) {
@@ -116,7 +55,7 @@ TEST_CASE("bad input fails with a message naming the line") {
         {"time,flow\n0,0.1\n1,0.2\n2,0.1\n", "absurd sample rate 1 Hz"},
         {"time,flow\n0,0.1\n0.00001,0.2\n0.00002,0.1\n", "absurd sample rate 100000 Hz"},
         {"time,flow\n0,0.1\n0.01,0.2\n0.02,0.1\n", "too short"},
-        {"1.0\n2.0\n3.0\n", "pass --signal flow|volume|belt"},
+        {"1.0\n2.0\n3.0\n", "no time column: give the sample rate with --rate HZ"},
         {"flow\n1.0\n2.0\n3.0\n", "no time column: give the sample rate with --rate HZ"},
         {"a,b,c\n1,2,3\n4,5,6\n", "cannot tell which column"},
     };
@@ -147,7 +86,7 @@ TEST_CASE("bad input fails with a message naming the line") {
     CHECK(s.message().find("no signal column named 'pressure' (columns: time, flow)") != std::string::npos);
 }
 
-TEST_CASE("flow units are detected from the tidal volume and printed; sign is detected") {
+TEST_CASE("flow units are detected from the tidal volume and printed, sign is detected") {
     Synth sy;
     const auto v = synth_series(sy);
     const auto q = flow_of(v, sy.fs);
@@ -227,18 +166,18 @@ TEST_CASE("drift of 1 L/min is corrected to under 0.02 L over 2 minutes, by both
     REQUIRE(import(csv({t, meas}, "time,flow (L/s)"), rec2, o));
     const double r2 = residual(rec2);
     MESSAGE("drift: baseline method " << before << " L -> " << r1 << " L; gas factor " << drift_l / 2.0
-                                      << " L/min -> " << r2 << " L (factor " << rec2.gas_factor << ", offset "
+                                      << " L/min -> " << r2 << " L (factor " << rec2.gas_expired / rec2.gas_inspired << ", offset "
                                       << rec2.zero_offset << " L/s)");
     CHECK(before > 1.9);
     CHECK(std::fabs(drift_l / 2.0 + 1.0) < 0.05);  // ~-1 L/min before correction
     CHECK(r1 < 0.02);
     CHECK(r2 < 0.02);
-    CHECK(rec2.gas_factor == doctest::Approx(1 / 1.1).epsilon(0.01));
+    CHECK(rec2.gas_expired / rec2.gas_inspired == doctest::Approx(1 / 1.1).epsilon(0.01));
     CHECK(std::fabs(rec2.residual_drift_l_per_min) < 0.01);
-    CHECK(has_line(rec2, "gas factor"));
+    CHECK(has_line(rec2, "fitted to the end-expiratory levels"));
 }
 
-TEST_CASE("breaths, rate and sighs on a synthetic recording; fit within tolerance everywhere") {
+TEST_CASE("breaths, rate and sighs on a synthetic recording, fit within tolerance everywhere") {
     Synth sy;
     sy.rate_bpm = 17;
     sy.seconds = 150;
@@ -267,20 +206,35 @@ TEST_CASE("breaths, rate and sighs on a synthetic recording; fit within toleranc
     }
 }
 
-TEST_CASE("BTPS factor") {
-    CHECK(pb::btps_factor(22.0, 760.0) == doctest::Approx(1.09).epsilon(0.01));
-    CHECK(pb::btps_factor(37.0, 760.0) == doctest::Approx(1.0).epsilon(0.002));  // body conditions
+TEST_CASE("BTPS factor: the published table, humidity, and a stated factor applied to inspired flow only") {
+    // ATPS -> BTPS at 760 mmHg (saturated), as tabulated for spirometry (e.g. ATS/ERS 2005,
+    // Miller et al., Eur Respir J 26:319, table of BTPS correction factors).
+    const double table[][2] = {{20, 1.102}, {22, 1.091}, {24, 1.080}, {26, 1.068}, {28, 1.057}, {30, 1.045}, {37, 1.000}};
+    for (const auto& row : table) {
+        CAPTURE(row[0]);
+        CHECK(pb::btps_factor(row[0], 760.0) == doctest::Approx(row[1]).epsilon(0.002));
+    }
+    // Dry and half-saturated room air at 22 C: the ideal-gas ratio by hand, PH2O(22 C) = 19.8 mmHg.
+    CHECK(pb::btps_factor(22.0, 760.0, 0.0) == doctest::Approx(310.15 / 295.15 * 760.0 / 713.0).epsilon(1e-4));
+    CHECK(pb::btps_factor(22.0, 760.0, 0.5) == doctest::Approx(310.15 / 295.15 * (760.0 - 9.9) / 713.0).epsilon(1e-3));
+    // A flow whose inspired gas reads 1.09 short (room air, not yet warmed and humidified):
+    // --btps 1.09 restores the inspired volume; expired flow is taken as measured.
     Synth sy;
     const auto v = synth_series(sy);
+    auto q = flow_of(v, sy.fs);
+    for (double& x : q) x = x > 0 ? x / 1.09 : x;
     pb::ImportedRecording rec;
     pb::ClipImportOptions o;
-    o.btps_factor = (float)pb::btps_factor(22.0, 760.0);
-    REQUIRE(import(csv({times(v.size(), sy.fs), v}, "time,volume (L)"), rec, o));
-    CHECK(rec.tidal_volume_l == doctest::Approx(0.5 * o.btps_factor).epsilon(0.01));
-    CHECK(has_line(rec, "BTPS factor: 1.09"));
+    o.gas = pb::ClipImportOptions::Gas::factor;
+    o.inspired_gas_factor = 1.09f;
+    REQUIRE(import(csv({times(v.size(), sy.fs), q}, "time,flow (L/s)"), rec, o));
+    CHECK(rec.gas_inspired == doctest::Approx(1.09));
+    CHECK(rec.gas_expired == 1.0);
+    CHECK(rec.tidal_volume_l == doctest::Approx(0.5).epsilon(0.01));
+    CHECK(has_line(rec, "gas: inspired x 1.0900, expired x 1.0000 (factor: given"));
 }
 
-TEST_CASE("one belt is scaled to a tidal volume; two belts also give the chest share") {
+TEST_CASE("one belt is scaled to a tidal volume, two belts also give the chest share") {
     Synth sy;
     sy.seconds = 120;
     const auto w = synth_series(sy);
@@ -400,16 +354,10 @@ void check_real_recording(const std::string& path) {
 }  // namespace
 
 TEST_CASE("real belt recordings: rate against an independent count, fit and compression") {
-    // Every NeuroKit2 recording present (bio_eventrelated_100hz.csv, bio_resting_5min_100hz.csv).
-    int found = 0;
-    for (const char* name : {"respiration/bio_eventrelated_100hz.csv", "respiration/bio_resting_5min_100hz.csv"}) {
-        const std::string path = shared_data(name);
-        if (path.empty()) {
-            MESSAGE("skipped: ../shared/data/" << std::string(name) << " is absent");
-            continue;
-        }
-        ++found;
-        check_real_recording(path);
-    }
-    if (!found) MESSAGE("skipped: no real respiration recording in ../shared/data/respiration");
+    // The recording in ../shared/data (required under CI=true), and the 5-minute resting one of
+    // NeuroKit2 where someone has added it.
+    const std::string path = require_shared_data("respiration/bio_eventrelated_100hz.csv");
+    if (!path.empty()) check_real_recording(path);
+    const std::string resting = shared_data("respiration/bio_resting_5min_100hz.csv");
+    if (!resting.empty()) check_real_recording(resting);
 }

@@ -7,12 +7,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "ci.hpp"
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/mesh_import.hpp"
 #include "pneuma/baker/pictures.hpp"
@@ -131,10 +133,15 @@ TEST_CASE("corpus: manifest, template and scans follow the documented format, gr
     CHECK(trials["stomach"] == 4);
     CHECK(trials["full_inhale"] == 2);
     CHECK(trials["full_exhale"] == 2);
-    // Trials differ the way they should: chest trials have high chest share, stomach trials low.
+    // Trials differ the way they should: chest trials have high chest share, stomach trials a
+    // lower one than their subject's quiet breathing (by at least a fifth of the way to 0.02).
+    std::map<std::string, double> normal_share;
+    for (const auto& g : gt["trials"])
+        if (g["trial"] == "normal") normal_share[g["subject"].get<std::string>()] = g["s"].get<double>();
+    REQUIRE(normal_share.size() == 2);
     for (const auto& g : gt["scans"]) {
         if (g["trial"] == "chest") CHECK(g["s"].get<double>() > 0.7);
-        if (g["trial"] == "stomach") CHECK(g["s"].get<double>() < 0.35);
+        if (g["trial"] == "stomach") CHECK(g["s"].get<double>() < normal_share[g["subject"].get<std::string>()] - 0.05);
         if (g["trial"] == "full_exhale") CHECK(g["v_l"].get<double>() < -0.5);
         if (g["trial"] == "full_inhale") CHECK(g["v_l"].get<double>() > 1.5);
     }
@@ -263,10 +270,7 @@ TEST_CASE("pictures: template, parts, regions, subjects and chest-versus-stomach
 
 TEST_CASE("any template: MakeHuman base.obj (body group) is imported, rigged, shaped and breathes") {
     const std::string path = std::string(PNEUMA_SHARED_DATA) + "/makehuman/3dobjs/base.obj";
-    if (!fs::exists(path)) {
-        MESSAGE("skipped: " << path << " not present (../shared/data is optional)");
-        return;
-    }
+    if (!fs::exists(path)) return pneuma_test::skip(path + " is absent (../shared/data is optional outside CI)");
     RiggedBody b;
     const Status s = import_template(path, TemplateImportOptions{}, b);
     REQUIRE_MESSAGE(s.ok(), s.message());
@@ -352,8 +356,9 @@ TEST_CASE("pneuma-bake synth: progress bar on stderr, corpus on disk, clear erro
     const std::string again = exe + " synth --subjects 1 --out " + dir + " --quiet 2> " + err;
     CHECK(WEXITSTATUS(std::system(again.c_str())) == 1);
     CHECK(slurp(err).find(dir) != std::string::npos);
+    // A bad command line: exit code 2, the option named.
     const std::string bad = exe + " synth --subjects zero --out " + dir + "_b 2> " + err;
-    CHECK(WEXITSTATUS(std::system(bad.c_str())) == 1);
+    CHECK(WEXITSTATUS(std::system(bad.c_str())) == 2);
     CHECK(slurp(err).find("--subjects") != std::string::npos);
     fs::remove_all(dir);
     fs::remove(err);
