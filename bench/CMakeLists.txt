@@ -7,9 +7,11 @@ target_link_libraries(pneuma_bench PRIVATE pneuma::runtime pneuma::baker_core be
 # It needs the whole baker (the learned model, the bake, the solver), linked into this same
 # binary so that the ratio comes from one run, like the kernels' own ratios; the runtime library
 # itself still depends on nothing.
+# The runtime on real bakes, compressed and not (bench_characters.cpp), in the same binary too.
 if(PNEUMA_BUILD_BAKER)
-  target_sources(pneuma_bench PRIVATE bench_scape.cpp)
+  target_sources(pneuma_bench PRIVATE bench_scape.cpp bench_characters.cpp)
   target_link_libraries(pneuma_bench PRIVATE pneuma::baker)
+  target_compile_definitions(pneuma_bench PRIVATE PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
   target_include_directories(pneuma_bench PRIVATE ${PROJECT_SOURCE_DIR}/baker/tool)  # share_path.hpp
 endif()
 # The machine-limit probes need AVX2+FMA code; they run only where the CPU has it.

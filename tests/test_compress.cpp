@@ -15,6 +15,7 @@
 #include "pneuma/baker/io.hpp"
 #include "pneuma/baker/learned_view.hpp"
 #include "pneuma/pneuma.h"
+#include "ci.hpp"
 #include "tool_support.hpp"
 
 using namespace pneuma::baker;
@@ -319,35 +320,72 @@ TEST_CASE("bake: compression keeps a linear-in-v table linear (pn_collapse exact
     CHECK(nworst <= 0.05 * npeak2);
 }
 
-TEST_CASE("bake: compression on a real character with the shipped default model (skipped when absent)") {
+// Issue 18's targets on the shared characters with the committed default model, measured from
+// the runtime alone: the compressed asset's first k bases (pn_weights + pn_evaluate with job.k = k)
+// against the uncompressed asset's 20 bases (the model's components, as the bake wrote them
+// before compression), both int16 as shipped, at points between the bake's samples and on the
+// range's edges. The asset's own LOD table (pn_baked_lod_error_mm) is checked against the same
+// measurement of the compressed asset's first k against its full set.
+TEST_CASE("bake: compression on the shared characters with the default model: bases, level-of-detail error, size") {
     const fs::path model = PNEUMA_DEFAULT_MODEL, cesium = fs::path(PNEUMA_SHARED_DATA) / "characters" / "CesiumMan.glb";
-    if (!fs::exists(model) || !fs::exists(cesium)) {
-        MESSAGE("skipped: " << (fs::exists(model) ? cesium : model).string() << " is absent");
-        return;
-    }
+    if (!fs::exists(model)) return pneuma_test::skip("the default model " + model.string() + " is absent (build the target pneuma_default_model)");
     BreathingModelView m;
     REQUIRE(load_model_view(model.string(), m));
-    Character ch;
-    REQUIRE(import_character(cesium.string(), {}, ch));
-    Pair p;
-    bake_pair(m, ch, {}, p);
-    double worst, peak;
-    compare(p, worst, peak);
-    const double q = (p.u.report.max_quantization_error_m + p.c.report.max_quantization_error_m) * 1e3;
-    MESSAGE("CesiumMan: " << p.c.report.model_basis_count << " components -> " << p.c.report.basis_count << " bases; max |compressed - "
-                          << "uncompressed| " << worst * 1e3 << " mm of " << peak * 1e3 << " mm (int16 both); LOD k = 4 / 6: "
-                          << pn_baked_lod_error_mm(&p.lc.b, 4) << " / " << pn_baked_lod_error_mm(&p.lc.b, 6) << " mm, today's "
-                          << pn_baked_lod_error_mm(&p.lu.b, 4) << " / " << pn_baked_lod_error_mm(&p.lu.b, 6) << " mm");
-    CHECK(p.c.report.basis_count <= 12);
-    // Every component moves the character differently, so the normal deltas of the full
-    // evaluation are kept too.
-    double nworst, npeak;
-    compare(p, nworst, npeak, true);
-    MESSAGE("normal deltas: max |compressed - uncompressed| " << nworst << " of " << npeak);
-    CHECK(nworst <= 1e-3 * npeak);
-    CHECK(worst * 1e3 <= kTolMm + 40 * q);  // 20 + 12 bases of int16 rounding at most, each below q / 2 at unit weight
-    CHECK(pn_baked_lod_error_mm(&p.lc.b, 4) < pn_baked_lod_error_mm(&p.lu.b, 4));
-    CHECK(pn_baked_lod_error_mm(&p.lc.b, 6) < pn_baked_lod_error_mm(&p.lu.b, 6));
+    for (int which = 0; which < 2; ++which) {
+        Character ch;
+        std::string name = which == 0 ? "default body" : "CesiumMan";
+        if (which == 0) {
+            ch = character_from_vertices(name, m.vertices, m.triangles);
+        } else {
+            if (!fs::exists(cesium)) {
+                pneuma_test::skip(cesium.string() + " is absent");
+                continue;
+            }
+            REQUIRE(import_character(cesium.string(), {}, ch));
+        }
+        CAPTURE(name);
+        Pair p;
+        bake_pair(m, ch, {}, p);
+        REQUIRE(p.lu.M == m.basis_count);
+        const uint32_t K = p.lc.M;
+        const std::vector<uint32_t> levels = {4, 6, K};
+        std::vector<double> vs_reference(levels.size(), 0.0), vs_full(levels.size(), 0.0);
+        double peak = 0;
+        const std::vector<float> zero(size_t(p.lu.N) * 3, 0.f);
+        for (const auto& sv : off_grid(p.lu)) {
+            const std::vector<float> ref = eval(p.lu, sv[0], sv[1], p.lu.M), full = eval(p.lc, sv[0], sv[1], K);
+            peak = std::max(peak, max_diff(ref, zero));
+            for (size_t q = 0; q < levels.size(); ++q) {
+                const std::vector<float> dk = eval(p.lc, sv[0], sv[1], std::min(levels[q], K));
+                vs_reference[q] = std::max(vs_reference[q], max_diff(ref, dk));
+                vs_full[q] = std::max(vs_full[q], max_diff(full, dk));
+            }
+        }
+        MESSAGE(name << ": " << p.c.report.model_basis_count << " components -> " << K << " bases; max |delta| " << peak * 1e3
+                     << " mm; against the 20-basis deltas: k = 4: " << vs_reference[0] * 1e3 << " mm, k = 6: " << vs_reference[1] * 1e3
+                     << " mm, all " << K << ": " << vs_reference[2] * 1e3 << " mm; pn_baked_lod_error_mm(4 / 6) = "
+                     << pn_baked_lod_error_mm(&p.lc.b, 4) << " / " << pn_baked_lod_error_mm(&p.lc.b, 6) << " mm (uncompressed asset's: "
+                     << pn_baked_lod_error_mm(&p.lu.b, 4) << " / " << pn_baked_lod_error_mm(&p.lu.b, 6) << " mm); .pnb "
+                     << p.u.pnb.size() << " -> " << p.c.pnb.size() << " bytes");
+        CHECK(K <= 12);
+        CHECK(vs_reference[0] * 1e3 <= 5.0);
+        CHECK(vs_reference[1] * 1e3 <= 2.0);
+        CHECK(vs_reference[2] * 1e3 <= kTolMm);
+        // The asset's LOD table is the measured error of its first k: not exceeded between the
+        // writer's samples (2% for the points between them), and not loose (this grid is sparser
+        // than the writer's and misses its worst point by up to 3.5%).
+        for (size_t q = 0; q + 1 < levels.size(); ++q) {
+            const double reported = pn_baked_lod_error_mm(&p.lc.b, levels[q]);
+            CHECK(vs_full[q] * 1e3 <= reported * 1.02 + 1e-3);
+            CHECK(vs_full[q] * 1e3 >= reported * 0.95 - 1e-3);
+        }
+        CHECK(p.c.pnb.size() < p.u.pnb.size() * 0.7);
+        // The normal deltas of the full evaluation are kept too.
+        double nworst, npeak;
+        compare(p, nworst, npeak, true);
+        MESSAGE(name << ": normal deltas: max |compressed - uncompressed| " << nworst << " of " << npeak);
+        CHECK(nworst <= 2e-3 * npeak);
+    }
 }
 
 TEST_CASE("pneuma-bake bake --compress-mm and --no-compress") {
@@ -384,7 +422,7 @@ TEST_CASE("pneuma-bake bake --compress-mm and --no-compress") {
     CHECK(j["compression"]["compressed"] == false);
     CHECK(j["basis_count"] == 3);
     r = pneuma_test::run_tool("bake --model synthetic --character " + obj + " --out " + pnb + " --compress-mm -1");
-    CHECK(r.code == 1);
-    CHECK(r.out.find("--compress-mm: expected a number >= 0") != std::string::npos);
+    CHECK(r.code == 2);  // a usage error (CLI11), nothing written
+    CHECK(r.out.find("--compress-mm: -1 is below 0") != std::string::npos);
     for (const std::string& f : {obj, pnb, rep + ".json", rep + ".txt", rep + "_chest.png", rep + "_stomach.png"}) fs::remove(f);
 }

@@ -1,7 +1,9 @@
 // A crowd: many NPCs share one asset; each has its own phase and seed, and a level of detail
-// chosen by its distance to the camera. Level of detail is "first K bases": the bases are
-// ordered by importance, so evaluating only the first K costs K/M and errs by at most
-// pn_baked_lod_error_mm(K). NPCs of one level are evaluated together in one batched call.
+// chosen by its distance to the camera. Level of detail is "first K bases": a bake's bases are
+// the character's own principal deltas in energy order, so evaluating only the first K costs K/M
+// and errs by at most pn_baked_lod_error_mm(K), the largest error over every vertex and the whole
+// control range. Each level is an error budget; pn_baked_lod_for_error gives the fewest bases
+// within it. NPCs of one level are evaluated together in one batched call.
 //
 // Usage: pneuma_sample_crowd [FILE.pnb] [NPC_COUNT]
 // With no file it bakes a small synthetic character in memory, as the quick start does.
@@ -20,12 +22,12 @@
 
 namespace {
 
-// Levels of detail: up to this distance (m), evaluate the first `fraction` of the bases. An
-// engine can instead pick k from an error budget: pn_baked_lod_for_error(baked, max_mm).
+// Levels of detail: up to this distance (m), the fewest bases whose error is at most
+// `max_error_mm` (pn_baked_lod_for_error); a negative budget: no shape evaluation (pose only).
 struct Lod {
     const char* name;
     float max_distance_m;
-    float fraction;  // of the bases; 0: no shape evaluation
+    float max_error_mm;
     uint32_t k = 0;  // bases evaluated, from the asset
 };
 
@@ -61,9 +63,9 @@ int main(int argc, char** argv) {
     const uint32_t npc_count = argc > 2 ? uint32_t(std::strtoul(argv[2], nullptr, 10)) : 400;
     const uint32_t m = baked.basis_count(), a = baked.affected_count(), j = baked.joint_count();
 
-    Lod lods[] = {{"near", 8.f, 1.f}, {"mid", 20.f, 0.5f}, {"far", 40.f, 0.25f}, {"frozen", 1e30f, 0.f}};
+    Lod lods[] = {{"near", 8.f, 0.1f}, {"mid", 20.f, 1.f}, {"far", 40.f, 3.f}, {"frozen", 1e30f, -1.f}};
     const int lod_count = 4;
-    for (Lod& l : lods) l.k = l.fraction <= 0 ? 0 : std::max(1u, uint32_t(std::lround(l.fraction * float(m))));
+    for (Lod& l : lods) l.k = l.max_error_mm < 0 ? 0 : std::max(1u, pn_baked_lod_for_error(baked.c(), l.max_error_mm));
     std::printf("asset: %u vertices, %u move, %u bases; %u NPCs; kernels %s\n", baked.vertex_count(), a, m, npc_count,
                 pn_isa_name(pn_active_isa()));
     for (const Lod& l : lods)
