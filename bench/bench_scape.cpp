@@ -224,8 +224,8 @@ void BM_ScapeReconstruct(benchmark::State& st) {
 
 // The runtime on the same character's bake: weights from its table, then every vertex's
 // position (rest + delta) into a float buffer, for one kernel set (auto: the fastest the CPU has)
-// and all bases (bases:0) or the first few: what a bake with that many bases costs per frame on
-// the same moving vertices (a level-of-detail prefix, evaluated as a smaller bake would be).
+// and all bases (bases:0: the compressed bake's, the character's own principal bases) or the
+// first few (a level-of-detail prefix).
 void BM_ScapeRuntime(benchmark::State& st) {
     Scape* s = scape(st);
     if (!s) return;
@@ -257,7 +257,6 @@ BENCHMARK(BM_ScapeRuntime)
     ->ArgNames({"isa", "bases"})
     ->Args({PN_ISA_AUTO, 0})
     ->Args({PN_ISA_SCALAR, 0})
-    ->Args({PN_ISA_AUTO, 9})  // the bake compressed to about 8-10 bases (work in progress)
     ->Unit(benchmark::kMicrosecond)
     ->ComputeStatistics("fastest", fastest);
 

@@ -71,8 +71,9 @@ if want neon; then
 fi
 if want bench; then
   step "benchmark smoke run (numbers: scripts/bench.sh)"
-  # BM_Scape: BreathSCAPE against the runtime on the default model's bake (about 4 s, mostly the bake).
-  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8|BM_Scape' >/dev/null
+  # BM_Scape: BreathSCAPE against the runtime on the default model's bake (about 4 s, mostly the bake);
+  # BM_Character: the default body and CesiumMan baked compressed and not (four bakes, about 6 s).
+  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8|BM_Scape|BM_Character' >/dev/null
 fi
 if want fuzz; then
   step "fuzzing: every libFuzzer harness for 60 s, two at a time (clang, ASan + UBSan; docs/reliability.md)"
