@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 JOBS=${JOBS:-2}
 bash scripts/install-deps.sh --cross
 
-step() { printf '\n==== %s ====\n' "$*"; }
+step() { printf '\n==== %s (at %d s) ====\n' "$*" "$SECONDS"; }
 want() { [ -z "${STAGES:-}" ] || [[ " $STAGES " == *" $1 "* ]]; }
 
 if want build; then
@@ -73,7 +73,14 @@ if want bench; then
   step "benchmark smoke run (numbers: scripts/bench.sh)"
   # BM_Scape: BreathSCAPE against the runtime on the default model's bake (about 4 s, mostly the bake);
   # BM_Character: the default body and CesiumMan baked compressed and not (four bakes, about 6 s).
-  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8|BM_Scape|BM_Character' >/dev/null
+  # A case that stops with an error (SkipWithError: BreathSCAPE no longer reproducing the bake, a
+  # missing model) fails the stage: Google Benchmark itself exits 0 then
+  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8|BM_Scape|BM_Character' \
+    --benchmark_color=false > build/bench_smoke.txt
+  # (a kernel set this CPU lacks is a skip, not a failure).
+  if grep "ERROR OCCURRED" build/bench_smoke.txt | grep -v "not supported on this CPU"; then
+    echo "FAIL: a benchmark case stopped with an error"; exit 1
+  fi
 fi
 if want fuzz; then
   step "fuzzing: every libFuzzer harness for 60 s, two at a time (clang, ASan + UBSan; docs/reliability.md)"
@@ -83,3 +90,4 @@ if want suite; then
   step "full suite (Release)"
   (cd build && ctest -j"$JOBS" --output-on-failure)
 fi
+echo "scripts/test.sh: done after $SECONDS s"
