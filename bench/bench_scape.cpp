@@ -47,8 +47,8 @@ struct Scape {
     BreathScape reference;
     DisplacementPoisson held;  // the system the bake solved its bases U_m in
     std::vector<float> rest;
-    AlignedBytes pnb;
-    pn_baked baked{};
+    AlignedBytes pnb, pnb20;
+    pn_baked baked{}, baked20{};  // the bake (compressed, the default) and the same with --no-compress (20 bases)
     uint32_t vertices = 0, triangles = 0, bases = 0;
 
     Scape() {
@@ -63,7 +63,12 @@ struct Scape {
         Status s = read_model(bytes.span(), path, model);
         if (s) s = reference.init(model);
         if (s) s = model_view_from_learned(model, path, view);
-        if (s) s = bake_character(view, character_from_vertices("template", view.vertices, view.triangles), {}, {}, baked_result);
+        BakeResult result20;
+        BakeOptions no_compress;
+        no_compress.compress = false;
+        const Character body = character_from_vertices("template", view.vertices, view.triangles);
+        if (s) s = bake_character(view, body, {}, {}, baked_result);
+        if (s) s = bake_character(view, body, no_compress, {}, result20);
         if (!s) {
             error = s.message();
             return;
@@ -88,8 +93,13 @@ struct Scape {
         }
         rest = m.vertices;
         pnb = AlignedBytes(baked_result.pnb.data(), baked_result.pnb.size());
+        pnb20 = AlignedBytes(result20.pnb.data(), result20.pnb.size());
         if (pn_result r = pn_baked_load(pnb.data(), pnb.size(), &baked); r != PN_OK) {
             error = std::string("the bake's .pnb does not load: ") + pn_result_message(r);
+            return;
+        }
+        if (pn_result r = pn_baked_load(pnb20.data(), pnb20.size(), &baked20); r != PN_OK) {
+            error = std::string("the --no-compress bake's .pnb does not load: ") + pn_result_message(r);
             return;
         }
         vertices = (uint32_t)m.vertex_count(), triangles = (uint32_t)m.triangle_count(), bases = model.basis_count;
@@ -220,8 +230,9 @@ void BM_ScapeReconstruct(benchmark::State& st) {
 
 // The runtime on the same character's bake: weights from its table, then every vertex's
 // position (rest + delta) into a float buffer, for one kernel set (auto: the fastest the CPU has)
-// and all bases (bases:0: the compressed bake's, the character's own principal bases) or the
-// first few (a level-of-detail prefix).
+// and all bases (bases:0) or the first few (a level-of-detail prefix), of the bake (compressed:1,
+// the character's own principal bases) or of the same bake with --no-compress (compressed:0, the
+// model's 20 components).
 void BM_ScapeRuntime(benchmark::State& st) {
     Scape* s = scape(st);
     if (!s) return;
@@ -230,13 +241,14 @@ void BM_ScapeRuntime(benchmark::State& st) {
         st.SkipWithError("kernel set not supported on this CPU/build");
         return;
     }
-    const uint32_t N = pn_baked_vertex_count(&s->baked), M = pn_baked_basis_count(&s->baked);
+    const pn_baked* b = st.range(2) ? &s->baked : &s->baked20;
+    const uint32_t N = pn_baked_vertex_count(b), M = pn_baked_basis_count(b);
     const uint32_t k = st.range(1) > 0 ? std::min<uint32_t>((uint32_t)st.range(1), M) : M;
     st.SetLabel(std::string(pn_isa_name(pn_active_isa())) + ", " + std::to_string(k) + " of " + std::to_string(M) + " bases");
     std::vector<float> w(M), out(size_t(N) * 3);
     for (auto _ : st) {
-        pn_weights(&s->baked, kS, kV, w.data(), M);
-        pn_eval_job job{&s->baked, w.data(), k, 0, s->rest.data(), 12, out.data(), 12, N};
+        pn_weights(b, kS, kV, w.data(), M);
+        pn_eval_job job{b, w.data(), k, 0, s->rest.data(), 12, out.data(), 12, N};
         pn_evaluate(&job);
         benchmark::DoNotOptimize(out.data());
         benchmark::ClobberMemory();
@@ -250,9 +262,11 @@ BENCHMARK(BM_ScapeReconstruct)->Unit(benchmark::kMicrosecond)->ComputeStatistics
 BENCHMARK(BM_ScapeFrame)->Unit(benchmark::kMicrosecond)->ComputeStatistics("fastest", fastest);
 BENCHMARK(BM_ScapeStep)->ArgName("step")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->ComputeStatistics("fastest", fastest);
 BENCHMARK(BM_ScapeRuntime)
-    ->ArgNames({"isa", "bases"})
-    ->Args({PN_ISA_AUTO, 0})
-    ->Args({PN_ISA_SCALAR, 0})
+    ->ArgNames({"isa", "bases", "compressed"})
+    ->Args({PN_ISA_AUTO, 0, 1})
+    ->Args({PN_ISA_SCALAR, 0, 1})
+    ->Args({PN_ISA_AUTO, 0, 0})
+    ->Args({PN_ISA_SCALAR, 0, 0})
     ->Unit(benchmark::kMicrosecond)
     ->ComputeStatistics("fastest", fastest);
 
