@@ -71,10 +71,11 @@ if want neon; then
 fi
 if want bench; then
   step "benchmark smoke run (numbers: scripts/bench.sh)"
-  # BM_Scape: BreathSCAPE against the runtime on the default model's bake (about 4 s, mostly the bake).
+  # BM_Scape: BreathSCAPE against the runtime on the default model's bake (about 4 s, mostly the bake);
+  # BM_Character: the default body and CesiumMan baked compressed and not (four bakes, about 6 s).
   # A case that stops with an error (SkipWithError: BreathSCAPE no longer reproducing the bake, a
   # missing model) fails the stage: Google Benchmark itself exits 0 then
-  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8|BM_Scape' \
+  build/bench/pneuma_bench --benchmark_min_time=0.01 --benchmark_filter='BM_Sparse|BM_Batch/npc:8|BM_Scape|BM_Character' \
     --benchmark_color=false > build/bench_smoke.txt
   # (a kernel set this CPU lacks is a skip, not a failure).
   if grep "ERROR OCCURRED" build/bench_smoke.txt | grep -v "not supported on this CPU"; then

@@ -22,7 +22,7 @@ set(_gltf_validator PNEUMA_VALIDATE_GLTF="${PROJECT_SOURCE_DIR}/scripts/validate
 if(PNEUMA_BUILD_BAKER)
   find_package(nlohmann_json 3.11 CONFIG REQUIRED)
   add_executable(pneuma_tool_tests main.cpp test_tool.cpp test_clip_tool.cpp test_clip_gltf_write.cpp test_bake.cpp test_studio.cpp
-    test_gltf_animation.cpp test_poisson.cpp)
+    test_gltf_animation.cpp test_poisson.cpp test_compress.cpp)
   target_link_libraries(pneuma_tool_tests PRIVATE pneuma::baker nlohmann_json::nlohmann_json doctest::doctest)
   # The character's walk and the breathing played in three.js (test_gltf_animation.cpp:
   # scripts/check-gltf-animation.sh, npm three installed into build/npm-three on first use).
@@ -31,7 +31,8 @@ if(PNEUMA_BUILD_BAKER)
     PNEUMA_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
     PNEUMA_BAKE_EXE="$<TARGET_FILE:pneuma-bake>" ${_gltf_validator}
     PNEUMA_CHECK_GLTF_ANIMATION="${PROJECT_SOURCE_DIR}/scripts/check-gltf-animation.sh"
-    PNEUMA_NPM_THREE_DIR="${CMAKE_BINARY_DIR}/npm-three")
+    PNEUMA_NPM_THREE_DIR="${CMAKE_BINARY_DIR}/npm-three"
+    PNEUMA_DEFAULT_MODEL="${CMAKE_BINARY_DIR}/share/pneuma/default_model.pnml")
   add_dependencies(pneuma_tool_tests pneuma-bake)
   doctest_discover_tests(pneuma_tool_tests TEST_PREFIX "tool: ")
 

@@ -57,8 +57,11 @@ void evaluate(const Baked& b, float s, float v, std::vector<float>& delta, std::
     pn_eval_job job{};
     job.baked = &b.asset, job.weights = w.data(), job.k = M, job.out = delta.data(), job.out_stride = 12, job.out_count = N;
     pn_evaluate(&job);
-    model_weights.assign(b.result.basis_order.size(), 0.0);
-    for (uint32_t i = 0; i < M; ++i) model_weights[b.result.basis_order[i]] = w[i];
+    // The written bases are combinations of the model's components (BakeResult::basis_from_model).
+    const auto& map = b.result.basis_from_model;
+    model_weights.assign(map.empty() ? 0 : map[0].size(), 0.0);
+    for (uint32_t i = 0; i < M; ++i)
+        for (size_t c = 0; c < model_weights.size(); ++c) model_weights[c] += w[i] * map[i][c];
 }
 
 double volume_l(const Baked& b, const Character& c, const std::vector<float>& delta, const std::vector<double>& w) {

@@ -17,13 +17,14 @@ struct BakeArgs {
     baker::BakeOutputs outs;
     baker::BakeOptions o;
     baker::ImportOptions io;
-    float sparsity_mm = 0, quantization_mm = 0;
+    float sparsity_mm = 0, quantization_mm = 0, compress_mm = 0;
     bool quiet = false;
 };
 
 int run_bake(BakeArgs& a) {
     a.o.sparsity_tolerance_m = a.sparsity_mm * 1e-3f;
     a.o.quantization_tolerance_m = a.quantization_mm * 1e-3f;
+    a.o.compress_tolerance_m = a.compress_mm * 1e-3f;
     baker::BakeOutputs& outs = a.outs;
     if (a.o.table == baker::TableChoice::Auto && outs.morph.mode == baker::MorphMode::Collapsed) a.o.table = baker::TableChoice::LinearV;
     baker::BreathingModelView model;
@@ -59,6 +60,7 @@ Runner cmd_bake(CLI::App& app) {
     auto a = std::make_shared<BakeArgs>();
     a->sparsity_mm = a->o.sparsity_tolerance_m * 1e3f;
     a->quantization_mm = a->o.quantization_tolerance_m * 1e3f;
+    a->compress_mm = a->o.compress_tolerance_m * 1e3f;
     const std::string io = "Inputs and outputs", frame = "Character frame (detected unless given)", bake = "Bake",
                       gltf = "glTF output (with --gltf)";
     app.add_option("--model", a->model, "the learned breathing model (pneuma-bake learn), or 'synthetic' for a built-in test model")
@@ -99,6 +101,11 @@ Runner cmd_bake(CLI::App& app) {
         ->type_name("MM")->check(at_least(0))->group(bake);
     app.add_option("--quantization-mm", a->quantization_mm, "store bases as int16 when their error is at most this (mm), else float32")
         ->type_name("MM")->check(above(0))->group(bake);
+    app.add_option("--compress-mm", a->compress_mm, "keep the fewest of the character's own principal bases whose largest error "
+                   "over every vertex and the whole control range is at most this (mm)")
+        ->type_name("MM")->check(at_least(0))->group(bake);
+    app.add_flag_callback("--no-compress", [a]() { a->o.compress = false; }, "write the model's components as the bases, "
+                          "one each (ordered by importance), uncompressed")->group(bake);
     app.add_flag_callback("--no-normals", [a]() { a->o.normals = false; }, "no normal delta bases")->group(bake);
     app.add_flag_callback("--no-pose", [a]() { a->o.pose = false; }, "no breathing pose on the character's joints")->group(bake);
     add_choice(app, "--morph", a->outs.morph.mode, {{"bases", baker::MorphMode::Bases}, {"collapsed", baker::MorphMode::Collapsed}},
