@@ -41,7 +41,10 @@ if want asan; then
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=address,undefined \
     -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_WASM=OFF >/dev/null
   cmake --build build-asan -j"$JOBS"
-  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure)
+  # The demo's kill test (20 demo runs killed at random, about 4 minutes under ASan) checks the
+  # atomic writes, not memory: it runs in the Release suite; the other kill tests run here.
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure \
+    -E "kill test: pneuma-bake demo")
 fi
 if want tsan; then
   step "TSan: the threaded runtime tests"
@@ -57,7 +60,10 @@ if want clang; then
   cmake --build build-clang -j"$JOBS"
   # The docs' heavy commands run in the Release suite; under clang they would only repeat it. The
   # default model's tests run in the next stage.
-  (cd build-clang && ctest -j"$JOBS" --output-on-failure -E "commands in README.md and docs/\*.md run as written|^default model: ")
+  # The real characters' bakes (minutes) and the kill tests (atomic writes) run in the Release
+  # suite; here the clang build runs the unit tests of the same bake and writer code.
+  (cd build-clang && ctest -j"$JOBS" --output-on-failure \
+    -E "commands in README.md and docs/\*.md run as written|^default model: |^characters: |kill test: ")
 fi
 if want defaultmodel; then
   # The suite stage runs the same test in the g++ build: both compilers' synth + learn + compact
