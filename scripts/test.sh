@@ -41,10 +41,12 @@ if want asan; then
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPNEUMA_SANITIZE=address,undefined \
     -DPNEUMA_BUILD_BENCH=OFF -DPNEUMA_BUILD_WASM=OFF >/dev/null
   cmake --build build-asan -j"$JOBS"
-  # The demo's kill test (20 demo runs killed at random, about 4 minutes under ASan) checks the
-  # atomic writes, not memory: it runs in the Release suite; the other kill tests run here.
+  # Left to the Release and clang suites: the demo's kill test (20 demo runs killed at random,
+  # about 4 minutes under ASan; it checks the atomic writes, the other kill tests run here) and
+  # the learn targets on the paper-scale synth corpora ("learn:synth corpus: ...", 12 minutes of
+  # ASan time on 1.5 GB shape matrices; the same learn code runs here on test_learn.cpp's corpora).
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j"$JOBS" --output-on-failure \
-    -E "kill test: pneuma-bake demo")
+    -E "kill test: pneuma-bake demo|^learn:synth corpus: ")
 fi
 if want tsan; then
   step "TSan: the threaded runtime tests"
