@@ -65,7 +65,7 @@ if want clang; then
   # The real characters' bakes (minutes) and the kill tests (atomic writes) run in the Release
   # suite; here the clang build runs the unit tests of the same bake and writer code.
   (cd build-clang && ctest -j"$JOBS" --output-on-failure \
-    -E "commands in README.md and docs/\*.md run as written|^default model: |^characters: |kill test: ")
+    -E "commands in README.md and docs/\*.md run as written|^default model: |^characters:|kill test: ")
 fi
 if want defaultmodel; then
   # The suite stage runs the same test in the g++ build: both compilers' synth + learn + compact
