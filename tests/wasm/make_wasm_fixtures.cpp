@@ -68,8 +68,10 @@ json evaluation_cases(Writer& w) {
                     pn_evaluate_sparse(&a.baked, wts.data(), k, PN_EVAL_NORMALS, nn.data(), 12, affected);
                     pn_eval_job job{&a.baked, wts.data(), k, 0, a.rest.data(), 12, de.data(), 12, N};
                     pn_evaluate(&job);
-                    double bound = 0;  // tests/test_simd.cpp's stated bound, rest rounding included
-                    for (uint32_t m = 0; m < k; ++m) bound += std::fabs(wts[m]) * std::max(a.baked.basis_info[m].max_abs_m, 0.1f);
+                    // tests/test_simd.cpp's stated bound, with each basis's own size (no floor);
+                    // the dense check adds the rest's rounding (runtime_test.mjs).
+                    double bound = 0;
+                    for (uint32_t m = 0; m < k; ++m) bound += std::fabs(wts[m]) * a.baked.basis_info[m].max_abs_m;
                     bound = 1e-6 * bound + 1e-12;
                     json c = {{"s", p[0]}, {"v", p[1]}, {"k", k}, {"bound", bound}, {"offset", out.size()}};
                     for (auto* v : {&wts, &sp, &nn, &de}) out.insert(out.end(), v->begin(), v->end());
