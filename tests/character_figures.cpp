@@ -303,6 +303,23 @@ void fill_figures(const BakeResult& r, const Character& c, const TestCharacter& 
     }
 }
 
+// Bakes c, times the bake and copies what the report claims into f. False (f.error set) when
+// the bake refuses.
+bool bake_timed(const BreathingModelView& model, const Character& c, const BakeOptions& options, BakeResult& r, CharacterFigures& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (Status s = bake_character(model, c, options, {}, r); !s) {
+        f.error = s.message();
+        return false;
+    }
+    f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    f.path_kind = r.report.path;
+    f.measurement = r.report.measurement;
+    f.report_volume_error = r.report.max_volume_error;
+    f.report_share_error = r.report.max_chest_share_error;
+    f.calibration_scale_min = r.report.calibration_scale_min, f.calibration_scale_max = r.report.calibration_scale_max;
+    return true;
+}
+
 }  // namespace
 
 CharacterFigures measure_character(const BreathingModelView& model, const TestCharacter& tc, const BakeOptions& options, BakeResult* result) {
@@ -314,17 +331,7 @@ CharacterFigures measure_character(const BreathingModelView& model, const TestCh
         return f;
     }
     BakeResult r;
-    const auto t0 = std::chrono::steady_clock::now();
-    if (Status s = bake_character(model, c, options, {}, r); !s) {
-        f.error = s.message();
-        return f;
-    }
-    f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    f.path_kind = r.report.path;
-    f.measurement = r.report.measurement;
-    f.report_volume_error = r.report.max_volume_error;
-    f.report_share_error = r.report.max_chest_share_error;
-    f.calibration_scale_min = r.report.calibration_scale_min, f.calibration_scale_max = r.report.calibration_scale_max;
+    if (!bake_timed(model, c, options, r, f)) return f;
     if (!r.fitted_template.empty()) {
         const WeldedSurface proxy = weld_surface(r.fitted_template, model.triangles, 0.0);
         f.proxy_volume_l = capped_volume_l(proxy, r.fitted_template);
@@ -341,17 +348,7 @@ CharacterFigures measure_template(const BreathingModelView& model, const BakeOpt
     CharacterFigures f;
     f.name = tc.name;
     BakeResult r;
-    const auto t0 = std::chrono::steady_clock::now();
-    if (Status s = bake_character(model, c, options, {}, r); !s) {
-        f.error = s.message();
-        return f;
-    }
-    f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    f.path_kind = r.report.path;
-    f.measurement = r.report.measurement;
-    f.report_volume_error = r.report.max_volume_error;
-    f.report_share_error = r.report.max_chest_share_error;
-    f.calibration_scale_min = r.report.calibration_scale_min, f.calibration_scale_max = r.report.calibration_scale_max;
+    if (!bake_timed(model, c, options, r, f)) return f;
     fill_figures(r, c, tc, f);
     return f;
 }
