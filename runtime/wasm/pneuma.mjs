@@ -137,19 +137,24 @@ class HeapView {
   }
 }
 
+// Places an asset's bytes in wasm memory once (its only copy) and loads them into a new handle
+// of kind ('baked' | 'clip') stored at owner[field], with the C loader load(bytes, size,
+// handle). A refusal frees what was taken (owner.free()) and throws rt.check's error.
+function placeAndLoad(owner, rt, data, name, kind, field, load) {
+  Object.assign(owner, {rt, name, size: bytesOf(data).length});
+  owner._bytes = rt.place(data);
+  owner[field] = rt.alloc(rt.sizeof(kind));
+  const r = load(owner._bytes, owner.size, owner[field]);
+  if (r !== 0) {
+    owner.free();
+    rt.check(name, r);
+  }
+}
+
 export class Baked {
   constructor(rt, data, name) {
     const m = rt.m;
-    this.rt = rt;
-    this.name = name;
-    this.size = bytesOf(data).length;
-    this._bytes = rt.place(data);
-    this._baked = rt.alloc(rt.sizeof('baked'));
-    const r = m._pn_baked_load(this._bytes, this.size, this._baked);
-    if (r !== 0) {
-      this.free();
-      rt.check(name, r);
-    }
+    placeAndLoad(this, rt, data, name, 'baked', '_baked', m._pn_baked_load);
     this.info = rt.readStruct(m._pnw_baked_info(this._baked), BAKED_INFO_FIELDS);
     this.vertexCount = this.info.vertex_count;
     this.affectedCount = this.info.affected_count;
@@ -249,16 +254,7 @@ export class Baked {
 export class Clip {
   constructor(rt, data, name) {
     const m = rt.m;
-    this.rt = rt;
-    this.name = name;
-    this.size = bytesOf(data).length;
-    this._bytes = rt.place(data);
-    this._clip = rt.alloc(rt.sizeof('clip'));
-    const r = m._pn_clip_load(this._bytes, this.size, this._clip);
-    if (r !== 0) {
-      this.free();
-      rt.check(name, r);
-    }
+    placeAndLoad(this, rt, data, name, 'clip', '_clip', m._pn_clip_load);
     this.info = rt.readStruct(m._pnw_clip_info(this._clip), CLIP_INFO_FIELDS);
     this.duration = this.info.duration_s;
     this.loopable = !!(this.info.flags & 1);
