@@ -12,28 +12,15 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 source "$here/scripts/skip.sh"
+source "$here/scripts/chromium.sh"
+source "$here/scripts/npm-packages.sh"
 demo="${1:?usage: scripts/check-browser.sh DEMO_DIR [NPM_DIR] [SCREENSHOT.png]}"
 npm_dir="${2:-$here/build/npm-browser}"
 demo_abs="$(cd "$demo" && pwd)"
 shot="${3:-$(dirname "$demo_abs")/demo_page.png}"
 [ -f "$demo/index.html" ] || { echo "check-browser: $demo/index.html not found (run pneuma-bake demo --out $demo first)"; exit 1; }
-if [ ! -x /usr/bin/chromium ]; then
-  SUDO=""
-  [[ $(id -u) -ne 0 ]] && SUDO=sudo
-  echo "check-browser: installing Debian's chromium"
-  if ! { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends chromium; } >/tmp/pneuma-chromium-install.log 2>&1; then
-    skip "/usr/bin/chromium is missing and apt-get install chromium failed, see /tmp/pneuma-chromium-install.log"
-  fi
-fi
-if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
-  skip "node and npm are needed (apt-get install nodejs npm)"
-fi
-if [ ! -f "$npm_dir/node_modules/playwright-core/package.json" ] || [ ! -f "$npm_dir/node_modules/three/build/three.module.js" ]; then
-  mkdir -p "$npm_dir"
-  if ! npm install --prefix "$npm_dir" --no-save --no-audit --no-fund three@0.160 playwright-core@1.57 >"$npm_dir/install.log" 2>&1; then
-    skip "npm install three playwright-core failed (offline?), see $npm_dir/install.log"
-  fi
-fi
+ensure_chromium check-browser
+npm_packages "$npm_dir" three@0.160 playwright-core@1.57
 # ES modules resolve 'playwright-core' from node_modules beside the script.
 cp "$here/tests/demo_browser_check.mjs" "$npm_dir/"
 exec node "$npm_dir/demo_browser_check.mjs" "$demo" "$npm_dir" "$shot"

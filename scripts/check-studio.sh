@@ -9,6 +9,8 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 source "$here/scripts/skip.sh"
+source "$here/scripts/chromium.sh"
+source "$here/scripts/npm-packages.sh"
 root="${1:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
 page="${2:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
 bake="${3:?usage: scripts/check-studio.sh ROOT PAGE PNEUMA_BAKE [NPM_DIR] [SHOT_DIR] [RECORDING.csv]}"
@@ -16,20 +18,8 @@ npm_dir="${4:-$here/build/npm-browser}"
 shots="${5:-$here/build/tests}"
 recording="${6:-}"
 [ -f "$root/$page" ] || { echo "check-studio: $root/$page not found (pneuma-bake studio ... --out DIR writes it)"; exit 1; }
-if [ ! -x /usr/bin/chromium ]; then
-  SUDO=""
-  [[ $(id -u) -ne 0 ]] && SUDO=sudo
-  echo "check-studio: installing Debian's chromium"
-  if ! { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends chromium; } >/tmp/pneuma-chromium-install.log 2>&1; then
-    skip "/usr/bin/chromium is missing and apt-get install chromium failed, see /tmp/pneuma-chromium-install.log"
-  fi
-fi
-command -v node >/dev/null && command -v npm >/dev/null || skip "node and npm are needed (apt-get install nodejs npm)"
-if [ ! -f "$npm_dir/node_modules/playwright-core/package.json" ] || [ ! -f "$npm_dir/node_modules/three/build/three.module.js" ]; then
-  mkdir -p "$npm_dir"
-  npm install --prefix "$npm_dir" --no-save --no-audit --no-fund three@0.160 playwright-core@1.57 >"$npm_dir/install.log" 2>&1 ||
-    skip "npm install three playwright-core failed (offline?), see $npm_dir/install.log"
-fi
+ensure_chromium check-studio
+npm_packages "$npm_dir" three@0.160 playwright-core@1.57
 mkdir -p "$shots"
 # ES modules resolve 'playwright-core' from node_modules beside the script.
 cp "$here/tests/studio_browser_check.mjs" "$npm_dir/"

@@ -1,5 +1,5 @@
-# npm packages for the check scripts (validate-gltf.sh, check-demo.sh, check-gltf-animation.sh),
-# sourced after scripts/skip.sh.
+# npm packages for the check scripts (validate-gltf.sh, check-demo.sh, check-gltf-animation.sh,
+# check-browser.sh, check-studio.sh), sourced after scripts/skip.sh.
 #   npm_packages NPM_DIR PACKAGE@VERSION...
 # installs the packages into NPM_DIR (kept between runs) unless each is there already: one
 # install at a time, under a lock, so parallel tests can call it. A skip (scripts/skip.sh: exit
